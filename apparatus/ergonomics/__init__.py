@@ -1,0 +1,1 @@
+"""Ergonomic scoring: skeleton, joint angles, RULA, continuous CAP, ergonomic index."""

@@ -1,0 +1,216 @@
+"""The contract between the study runner and an apparatus, simulated or real.
+
+The runner (``study.runner``) drives every apparatus through :class:`Apparatus`:
+
+1. :meth:`Apparatus.enrol` once per participant, before their first condition (and again
+   after a resume: it must be a pure function of its arguments);
+2. :meth:`Apparatus.prepare` once per (participant, condition), before that condition's
+   repetitions (e.g. GOLA-HRC learns the *Learnt* pose here);
+3. :meth:`Apparatus.run_trial` once per repetition, streaming time series to a
+   :class:`Recorder` and returning the trial's measures.
+
+Each call receives its own ``numpy.random.Generator`` derived by the runner from the
+study seed and the call's identity (participant, condition, repetition), so a resumed
+study reproduces an uninterrupted one bit for bit. An apparatus must draw every random
+number from the generator it is given and keep no other random state.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import ClassVar, Literal, Protocol, runtime_checkable
+
+import numpy as np
+from pydantic import BaseModel, ConfigDict
+
+
+@dataclass(frozen=True)
+class Subject:
+    """A participant as the apparatus sees it: pseudonymous id and anthropometrics.
+
+    Attributes:
+        participant_id: pseudonymous id (never a name).
+        index: 0-based position in the enrolment; stable for a given protocol.
+        sex: "female", "male", or None when not recorded.
+        height_m: body height [m].
+        mass_kg: body mass [kg].
+        arm_length_m: shoulder-to-wrist length [m], or None.
+    """
+
+    participant_id: str
+    index: int
+    sex: Literal["female", "male"] | None
+    height_m: float
+    mass_kg: float | None
+    arm_length_m: float | None
+
+
+@dataclass(frozen=True)
+class Measure:
+    """One scalar result: ``name`` (snake_case), ``value`` and its ``unit`` ("1" if none)."""
+
+    name: str
+    value: float
+    unit: str = "1"
+
+
+@dataclass(frozen=True)
+class LogRow:
+    """One step of a named per-step log (e.g. one GOLA-HRC iteration).
+
+    Attributes:
+        log: name of the log, e.g. "gola_iterations".
+        step: 0-based step index.
+        values: field name -> value; units are part of the field name (``height_m``).
+    """
+
+    log: str
+    step: int
+    values: Mapping[str, float]
+
+
+@dataclass(frozen=True)
+class Outcome:
+    """What an apparatus call returns; the runner stores every part of it.
+
+    Attributes:
+        measures: scalar results (participant-, condition- or trial-level by the call).
+        logs: per-step log rows.
+        events: human-readable notes for the audit log (e.g. "target clamped to ...").
+        attributes: participant attributes to store (only from :meth:`Apparatus.enrol`),
+            e.g. sampled individual traits.
+        artifacts: files the apparatus wrote under the directory it was given
+            (pictures), relative to that directory.
+    """
+
+    measures: tuple[Measure, ...] = ()
+    logs: tuple[LogRow, ...] = ()
+    events: tuple[str, ...] = ()
+    attributes: Mapping[str, float | str] = field(default_factory=dict)
+    artifacts: tuple[str, ...] = ()
+
+
+@dataclass(frozen=True)
+class TrialSpec:
+    """Identity of one trial.
+
+    Attributes:
+        subject: who.
+        condition: condition name as in the protocol.
+        settings: the condition's validated apparatus settings (the apparatus's own
+            condition-settings model).
+        repetition: 1-based repetition within the condition.
+        position: 1-based position of the condition in this participant's order.
+        block: 1-based block number.
+    """
+
+    subject: Subject
+    condition: str
+    settings: BaseModel
+    repetition: int
+    position: int
+    block: int = 1
+
+
+@runtime_checkable
+class Recorder(Protocol):
+    """Sink for a trial's time series (implemented by ``study.recording``).
+
+    Times are seconds since the trial started. Implementations must be cheap enough to
+    call at 500 Hz.
+    """
+
+    def scalars(self, t: float, values: Mapping[str, float]) -> None:
+        """Record named scalar channels (e.g. ``{"cap": 5.2, "cap_neck": 2.1}``)."""
+
+    def skeleton(self, name: str, t: float, joints: np.ndarray) -> None:
+        """Record a ``(17, 3)`` world-frame skeleton [m] under ``name`` ("estimated", "true")."""
+
+    def transform(self, parent: str, child: str, t: float, translation: np.ndarray, quaternion_wxyz: np.ndarray) -> None:
+        """Record the pose of frame ``child`` in ``parent``: translation [m] (3,), unit quaternion (4,) w-x-y-z."""
+
+    def wrench(self, name: str, t: float, force: np.ndarray, torque: np.ndarray) -> None:
+        """Record a wrench: force [N] (3,) and torque [N m] (3,) in frame ``name``."""
+
+    def event(self, t: float, text: str) -> None:
+        """Record a study event on the trial's time line."""
+
+
+class NullRecorder:
+    """A :class:`Recorder` that keeps nothing (for callers that need no time series)."""
+
+    def scalars(self, t: float, values: Mapping[str, float]) -> None:
+        return None
+
+    def skeleton(self, name: str, t: float, joints: np.ndarray) -> None:
+        return None
+
+    def transform(self, parent: str, child: str, t: float, translation: np.ndarray, quaternion_wxyz: np.ndarray) -> None:
+        return None
+
+    def wrench(self, name: str, t: float, force: np.ndarray, torque: np.ndarray) -> None:
+        return None
+
+    def event(self, t: float, text: str) -> None:
+        return None
+
+
+@runtime_checkable
+class Apparatus(Protocol):
+    """What the study runner needs from any apparatus.
+
+    ``workdir`` arguments are directories the apparatus may write artifacts into (e.g.
+    rendered pictures); they exist when the call is made.
+    """
+
+    def enrol(self, subject: Subject, rng: np.random.Generator, workdir: Path) -> Outcome:
+        """Meet a participant: sample or calibrate what is individual (traits, body model)."""
+
+    def prepare(self, subject: Subject, condition: str, settings: BaseModel, rng: np.random.Generator, workdir: Path) -> Outcome:
+        """Set up a condition for a participant (e.g. learn or choose the board pose)."""
+
+    def run_trial(self, trial: TrialSpec, rng: np.random.Generator, recorder: Recorder, workdir: Path) -> Outcome:
+        """Run one repetition and return its measures."""
+
+    def close(self) -> None:
+        """Release hardware, renderers and files."""
+
+
+class Params(BaseModel):
+    """Base of every parameter model: unknown fields are errors, instances are immutable."""
+
+    model_config = ConfigDict(extra="forbid", frozen=True)
+
+
+class ConditionSettings(Params):
+    """Base of an apparatus's per-condition settings (the protocol's ``conditions[].settings``)."""
+
+
+class ApparatusSpec(Params):
+    """Base of every protocol ``apparatus:`` section (one subclass per ``kind``).
+
+    Subclasses declare ``kind: Literal[...]`` and their parameters as fields (units in
+    the names or descriptions, ranges as constraints), and set the class variable
+    :attr:`condition_settings` to the model that validates each condition's ``settings``.
+    The study CLI is the only place that maps a ``kind`` to a concrete apparatus.
+    """
+
+    condition_settings: ClassVar[type[ConditionSettings]] = ConditionSettings
+    simulated: ClassVar[bool] = True
+
+
+__all__ = [
+    "Apparatus",
+    "ApparatusSpec",
+    "ConditionSettings",
+    "Params",
+    "LogRow",
+    "Measure",
+    "NullRecorder",
+    "Outcome",
+    "Recorder",
+    "Subject",
+    "TrialSpec",
+]

@@ -1,0 +1,178 @@
+"""The ``hrcstudy`` command line: the composition root of the application.
+
+This is the only module that picks concrete apparatus (simulated or real) for a
+protocol's ``apparatus.kind``. Every command turns the package's own errors into one
+line on stderr and a non-zero exit status; no tracebacks for user mistakes.
+"""
+
+from __future__ import annotations
+
+import sys
+from collections.abc import Callable
+from pathlib import Path
+from typing import Literal
+
+import typer
+from rich.console import Console
+from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
+from rich.table import Table
+
+from apparatus.errors import ApparatusError
+from apparatus.interface import Apparatus, ApparatusSpec
+from study.errors import ProtocolError, StudyError
+
+app = typer.Typer(add_completion=False, no_args_is_help=True, help="Run human-robot-collaboration ergonomics studies from protocol files.")
+err = Console(stderr=True, highlight=False)
+out = Console(highlight=False)
+
+EXIT_INVALID = 2
+EXIT_FAILED = 1
+EXIT_NOT_BUILT = 3
+
+
+def _scripted(spec: ApparatusSpec) -> Apparatus:
+    from apparatus.scripted import ScriptedApparatus
+
+    return ScriptedApparatus(spec)  # type: ignore[arg-type]
+
+
+BUILDERS: dict[str, Callable[[ApparatusSpec], Apparatus]] = {"scripted": _scripted}
+"""apparatus kind -> constructor. Kinds whose parameters validate but have no entry here
+are not built yet: ``run`` refuses them in one line rather than faking data."""
+
+
+def _fail(message: str, code: int = EXIT_FAILED) -> None:
+    err.print(message, markup=False)
+    raise typer.Exit(code)
+
+
+def build_apparatus(spec: ApparatusSpec) -> Apparatus:
+    """The concrete apparatus for a protocol's apparatus section."""
+    builder = BUILDERS.get(spec.kind)  # type: ignore[attr-defined]
+    if builder is None:
+        raise StudyError(f"apparatus kind {spec.kind!r} is validated but not built yet; nothing was run (built: {', '.join(sorted(BUILDERS))})")  # type: ignore[attr-defined]
+    return builder(spec)
+
+
+@app.command()
+def validate(files: list[Path] = typer.Argument(..., help="protocol files (YAML or JSON)")) -> None:
+    """Check protocol files; print one line per problem (exit 2 if any)."""
+    from study.loading import load_protocol
+    from study.plan import resolve
+
+    bad = False
+    for path in files:
+        try:
+            loaded = load_protocol(path)
+        except ProtocolError as exc:
+            bad = True
+            for line in exc.problems:
+                err.print(line, markup=False)
+            continue
+        for line in loaded.warnings:
+            err.print(line, markup=False)
+        p = loaded.protocol
+        plan = resolve(p)
+        out.print(f"{path}: ok ({len(p.conditions)} conditions, {len(plan.subjects)} participants, {len(plan.trials)} trials, "
+                  f"{p.design.counterbalancing.value} order, apparatus {p.apparatus.kind})", markup=False)
+    if bad:
+        raise typer.Exit(EXIT_INVALID)
+
+
+@app.command()
+def run(
+    protocol: Path = typer.Argument(..., help="protocol file"),
+    out_dir: Path = typer.Option(..., "--out", help="study folder (created; an existing one is resumed)"),
+    quiet: bool = typer.Option(False, "--quiet", help="no progress bar"),
+) -> None:
+    """Run (or resume) a whole study."""
+    from study.loading import load_protocol
+    from study.runner import run_study
+
+    try:
+        loaded = load_protocol(protocol)
+    except ProtocolError as exc:
+        for line in exc.problems:
+            err.print(line, markup=False)
+        raise typer.Exit(EXIT_INVALID)
+    try:
+        apparatus = build_apparatus(loaded.protocol.apparatus)
+    except StudyError as exc:
+        _fail(str(exc), EXIT_NOT_BUILT)
+    n_trials = loaded.protocol.participants.count * len(loaded.protocol.conditions) * loaded.protocol.design.repetitions * loaded.protocol.design.blocks
+    progress = Progress(TextColumn("[bold]{task.description}"), BarColumn(), MofNCompleteColumn(), TimeElapsedColumn(),
+                        console=err, disable=quiet or not err.is_terminal, transient=False)
+    try:
+        with progress:
+            task = progress.add_task(loaded.protocol.study.id, total=n_trials)
+            summary = run_study(loaded, out_dir, apparatus, recorder_factory=_recorder_factory(),
+                                respondent=_respondent(loaded), on_trial=lambda t: progress.advance(task))
+    except (StudyError, ApparatusError) as exc:
+        _fail(f"{out_dir}: {exc}")
+    finally:
+        apparatus.close()
+    if summary.interrupted:
+        err.print(f"resumed: {len(summary.interrupted)} interrupted trial(s) run again", markup=False)
+    out.print(f"{out_dir}: {summary.trials_run} trials run, {summary.trials_already_done} already done"
+              + (f", {summary.administrations_due} questionnaires due for entry" if summary.administrations_due else ""), markup=False)
+
+
+def _recorder_factory():
+    return None
+
+
+def _respondent(loaded):
+    return None
+
+
+@app.command()
+def status(study_dir: Path = typer.Argument(..., help="study folder")) -> None:
+    """Who and what is done, and what is next."""
+    from study.status import study_status
+    from study.store import open_store
+
+    try:
+        store = open_store(study_dir)
+    except StudyError as exc:
+        _fail(str(exc))
+    try:
+        prov = store.provenance()
+        rows = study_status(store)
+    finally:
+        store.close()
+    table = Table(title=f"{prov.study_id if prov else study_dir} — seed {prov.seed if prov else '?'}")
+    for col in ("participant", "trials", "questionnaires due", "next"):
+        table.add_column(col)
+    for r in rows:
+        table.add_row(r.participant_id, f"{r.trials_done}/{r.trials_total}", str(r.administrations_due), r.next_step)
+    out.print(table)
+    done = sum(r.trials_done for r in rows)
+    total = sum(r.trials_total for r in rows)
+    out.print(f"{done}/{total} trials complete; {sum(r.next_step == 'done' for r in rows)}/{len(rows)} participants done", markup=False)
+
+
+@app.command()
+def export(
+    study_dir: Path = typer.Argument(..., help="study folder"),
+    fmt: str = typer.Option("csv", "--format", help="csv or parquet"),
+    to: Path = typer.Option(..., "--to", help="output folder"),
+) -> None:
+    """Write tidy tables (participants, trials, measures, logs, responses, events)."""
+    from study.export import export_study
+
+    if fmt not in ("csv", "parquet"):
+        _fail(f"--format: {fmt!r} is not one of csv, parquet", EXIT_INVALID)
+    try:
+        files = export_study(study_dir, to, fmt)  # type: ignore[arg-type]
+    except StudyError as exc:
+        _fail(str(exc))
+    for f in files:
+        out.print(str(f), markup=False)
+
+
+def main() -> None:  # pragma: no cover - entry point
+    app()
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(app())

@@ -1,0 +1,78 @@
+"""The protocol file schema (Pydantic v2): a study described once, as data.
+
+A protocol names the study, its seed, its within-subject design and counterbalancing,
+its conditions with per-condition apparatus settings, the instruments given after each
+condition, who takes part, and which apparatus runs the trials with which parameters.
+Every model forbids unknown fields; defaults are the papers' values where a paper gives
+one. Validators are pure: checks that need files (instrument files) or the apparatus's
+own settings model live in :func:`study.loading.check_protocol`.
+"""
+
+from __future__ import annotations
+
+from typing import Annotated, Any, Literal, Union
+
+from pydantic import BaseModel, ConfigDict, Field
+
+from apparatus.specs import APPARATUS_SPECS
+from study.counterbalance import Scheme
+from study.population import Participants
+
+SCHEMA_VERSION = 1
+
+
+class _Model(BaseModel):
+    model_config = ConfigDict(extra="forbid", frozen=True)
+
+
+class StudyInfo(_Model):
+    """Identity of the study."""
+
+    id: str = Field(pattern=r"^[a-z][a-z0-9_-]{0,63}$", description="short machine id, e.g. gola_hrc")
+    title: str = Field(min_length=1)
+    description: str = ""
+    reference: str = Field("", description="the publication this protocol reproduces, if any")
+
+
+class Condition(_Model):
+    """One experimental condition."""
+
+    name: str = Field(min_length=1, max_length=64, pattern=r"^[A-Za-z0-9][A-Za-z0-9 _.+-]*$")
+    description: str = ""
+    settings: dict[str, Any] = Field(default_factory=dict, description="apparatus settings for this condition")
+
+
+class Design(_Model):
+    """Within-subject design: every participant sees every condition."""
+
+    type: Literal["within_subject"] = "within_subject"
+    counterbalancing: Scheme = Field(description="random | latin_square | balanced_latin_square | fixed")
+    repetitions: int = Field(1, ge=1, le=100, description="trials per condition, run consecutively")
+    blocks: int = Field(1, ge=1, le=20, description="times the whole condition order is run")
+
+
+class Instruments(_Model):
+    """Questionnaires given to every participant after each condition."""
+
+    after_each_condition: tuple[str, ...] = Field((), description="instrument ids, in the order given")
+    files: tuple[str, ...] = Field((), description="extra instrument files, relative to the protocol file")
+
+
+ApparatusSection = Annotated[Union[APPARATUS_SPECS], Field(discriminator="kind")]  # type: ignore[valid-type]
+
+
+class StudyProtocol(_Model):
+    """A whole protocol file."""
+
+    schema_version: Literal[1] = Field(description="version of this schema the file is written for")
+    study: StudyInfo
+    seed: int = Field(ge=0, lt=2**63, description="seed of every random step of the study")
+    design: Design
+    conditions: tuple[Condition, ...] = Field(min_length=1)
+    instruments: Instruments = Instruments()
+    participants: Participants
+    apparatus: ApparatusSection
+    analyses: tuple[str, ...] = Field((), description="analyses the report runs (see analysis.registry)")
+
+    def condition_names(self) -> tuple[str, ...]:
+        return tuple(c.name for c in self.conditions)

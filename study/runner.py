@@ -1,0 +1,221 @@
+"""The session runner: resolve a protocol into a plan and run it, resumably.
+
+For each participant, for each condition in their order, for each repetition, the runner
+asks the apparatus to run the trial and writes the result the moment the trial
+completes (one transaction); then it administers the condition's instruments. Run again
+after a crash — a ``kill -9`` at any moment — it marks the interrupted trial incomplete,
+resumes at the first unfinished trial, keeps every finished one and repeats none. Every
+random step draws from a generator derived from the study seed and the step's identity
+(:mod:`study.seeding`), so the resumed study ends with exactly the data an uninterrupted
+run would have had.
+
+Contract for apparatus (see :mod:`apparatus.interface`): ``enrol`` depends only on the
+subject and its generator; ``prepare`` only on those, the condition and what ``enrol``
+set up. Finished conditions are not prepared again on resume.
+"""
+
+from __future__ import annotations
+
+import platform
+import subprocess
+import sys
+from collections.abc import Callable
+from contextlib import AbstractContextManager, nullcontext
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Protocol
+
+import numpy as np
+
+from apparatus.interface import Apparatus, ConditionSettings, NullRecorder, Recorder, Subject, TrialSpec
+from study import __version__
+from study.errors import StudyError
+from study.loading import LoadedProtocol
+from study.plan import Plan, resolve
+from study.population import Enrolment
+from study.seeding import generator
+from study.store import Store, TrialRow, open_store
+from study.store.interface import Provenance, Response
+from study.store.sqlite import utc_now
+
+
+class Respondent(Protocol):
+    """Answers instruments for a participant (the synthetic responders of simulated studies)."""
+
+    def answer(self, store: Store, subject: Subject, condition: str, block: int, instrument: str, rng: np.random.Generator) -> tuple[list[Response], list[str]]:
+        """Return the responses and the order in which the items were presented."""
+
+
+RecorderFactory = Callable[[Path, dict[str, Any]], AbstractContextManager[Recorder]]
+"""(recording path, metadata) -> a context manager yielding a :class:`Recorder`."""
+
+
+@dataclass
+class RunSummary:
+    """What one ``run`` did."""
+
+    session_id: int
+    trials_run: int = 0
+    trials_already_done: int = 0
+    interrupted: list[TrialRow] = field(default_factory=list)
+    administrations_completed: int = 0
+    administrations_due: int = 0
+
+
+def git_commit() -> str | None:
+    """The commit of the checkout this package runs from, if it is a git checkout."""
+    try:
+        out = subprocess.run(["git", "rev-parse", "HEAD"], cwd=Path(__file__).resolve().parent, capture_output=True, text=True, timeout=5)
+    except (OSError, subprocess.TimeoutExpired):
+        return None
+    return out.stdout.strip() if out.returncode == 0 else None
+
+
+def open_study(loaded: LoadedProtocol, out_dir: Path) -> tuple[Store, Plan]:
+    """Create the study store in ``out_dir`` from the protocol, or reopen it for a resume.
+
+    Raises:
+        StudyError: if ``out_dir`` holds a study made from a different protocol text.
+    """
+    store = open_store(out_dir, create=True)
+    plan = resolve(loaded.protocol)
+    stored = store.provenance()
+    if stored is None:
+        protocol = loaded.protocol
+        provenance = Provenance(
+            created_at=utc_now(), study_id=protocol.study.id, protocol_path=str(loaded.path), protocol_text=loaded.text,
+            protocol_sha256=loaded.sha256, seed=protocol.seed, apparatus_kind=protocol.apparatus.kind, package_version=__version__,
+            git_commit=git_commit(), python_version=sys.version.split()[0], platform=platform.platform(),
+        )
+        source = "enrolled" if isinstance(protocol.participants, Enrolment) else "simulated"
+        store.initialise(provenance, plan.subjects, source, plan.trials)
+    elif stored.protocol_sha256 != loaded.sha256:
+        store.close()
+        raise StudyError(
+            f"{out_dir} holds study {stored.study_id!r} made from a different protocol text "
+            f"(sha256 {stored.protocol_sha256[:12]} vs {loaded.sha256[:12]}); use another --out or the stored protocol"
+        )
+    return store, plan
+
+
+def run_study(
+    loaded: LoadedProtocol,
+    out_dir: Path,
+    apparatus: Apparatus,
+    *,
+    respondent: Respondent | None = None,
+    recorder_factory: RecorderFactory | None = None,
+    on_trial: Callable[[TrialRow], None] | None = None,
+) -> RunSummary:
+    """Run (or resume) the whole study of ``loaded`` into ``out_dir``.
+
+    Args:
+        loaded: the validated protocol.
+        out_dir: the study's folder (created if new).
+        apparatus: runs the trials; the CLI chooses it.
+        respondent: answers instruments (simulated studies); without one, administrations
+            are left due for entry by hand.
+        recorder_factory: opens a trial's time-series recording; none records nothing.
+        on_trial: called after each trial is stored or found already stored (progress).
+    """
+    out_dir = Path(out_dir)
+    store, plan = open_study(loaded, out_dir)
+    protocol = loaded.protocol
+    session_id = store.begin_session()
+    summary = RunSummary(session_id)
+    try:
+        summary.interrupted = store.recover_interrupted(session_id)
+        for subject in plan.subjects:
+            _run_participant(store, plan, protocol, subject, apparatus, respondent, recorder_factory, on_trial, out_dir, session_id, summary)
+    except BaseException:
+        store.end_session(session_id, "failed")
+        store.close()
+        raise
+    store.end_session(session_id, "finished")
+    store.close()
+    return summary
+
+
+def _run_participant(store, plan: Plan, protocol, subject: Subject, apparatus: Apparatus, respondent, recorder_factory, on_trial,
+                     out_dir: Path, session_id: int, summary: RunSummary) -> None:
+    seed = protocol.seed
+    instruments = protocol.instruments.after_each_condition
+    trials = store.trials(subject.participant_id)
+    admin = store.administrations(subject.participant_id)
+    done_admin = {(r.condition, r.block, r.instrument) for r in admin.itertuples() if r.status == "complete"}
+    groups: dict[tuple[int, int], list[TrialRow]] = {}
+    for t in trials:
+        groups.setdefault((t.block, t.position), []).append(t)
+
+    def condition_done(rows: list[TrialRow]) -> bool:
+        c, b = rows[0].condition, rows[0].block
+        return all(t.status == "complete" for t in rows) and all((c, b, i) in done_admin for i in instruments)
+
+    if all(condition_done(rows) for rows in groups.values()):
+        summary.trials_already_done += len(trials)
+        if on_trial:
+            for t in trials:
+                on_trial(t)
+        return
+    workdir = out_dir / "artifacts" / subject.participant_id
+    workdir.mkdir(parents=True, exist_ok=True)
+    enrolled = apparatus.enrol(subject, generator(seed, "enrol", subject.index), workdir)
+    store.put_participant_outcome(subject.participant_id, enrolled.attributes, enrolled.measures, enrolled.logs)
+    for (block, _position), rows in sorted(groups.items()):
+        condition = rows[0].condition
+        if condition_done(rows):
+            summary.trials_already_done += len(rows)
+            if on_trial:
+                for t in rows:
+                    on_trial(t)
+            continue
+        settings: ConditionSettings = plan.settings[condition]
+        cond_dir = workdir / _slug(condition) / f"block{block}"
+        cond_dir.mkdir(parents=True, exist_ok=True)
+        prepared = apparatus.prepare(subject, condition, settings, generator(seed, "prepare", subject.index, condition, block), cond_dir)
+        store.put_condition_outcome(subject.participant_id, condition, block, prepared.measures, prepared.logs)
+        for text in prepared.events:
+            store.log_event("apparatus", text, actor="apparatus", session_id=session_id, participant_id=subject.participant_id, condition=condition)
+        for t in rows:
+            if t.status == "complete":
+                summary.trials_already_done += 1
+            else:
+                _run_trial(store, protocol, subject, t, settings, apparatus, recorder_factory, out_dir, cond_dir, session_id)
+                summary.trials_run += 1
+            if on_trial:
+                on_trial(t)
+        store.ensure_administrations(subject.participant_id, condition, block, instruments)
+        for instrument in instruments:
+            if (condition, block, instrument) in done_admin:
+                continue
+            if respondent is None:
+                summary.administrations_due += 1
+                continue
+            rng = generator(seed, "administer", subject.index, condition, block, instrument)
+            responses, order = respondent.answer(store, subject, condition, block, instrument, rng)
+            store.complete_administration(subject.participant_id, condition, block, instrument, responses, order, True, session_id)
+            summary.administrations_completed += 1
+
+
+def _run_trial(store, protocol, subject: Subject, t: TrialRow, settings: ConditionSettings, apparatus: Apparatus, recorder_factory,
+               out_dir: Path, cond_dir: Path, session_id: int) -> None:
+    attempt = t.attempts + 1
+    recording: Path | None = None
+    if recorder_factory is not None:
+        recording = out_dir / "recordings" / subject.participant_id / f"{_slug(t.condition)}_b{t.block}_r{t.repetition}_a{attempt}.mcap"
+        recording.parent.mkdir(parents=True, exist_ok=True)
+    started = store.start_attempt(t.trial_id, session_id, None if recording is None else str(recording.relative_to(out_dir)))
+    if started != attempt:
+        raise StudyError(f"trial {t.trial_id}: expected attempt {attempt}, store says {started}")
+    spec = TrialSpec(subject, t.condition, settings, t.repetition, t.position, t.block)
+    rng = generator(protocol.seed, "trial", subject.index, t.condition, t.block, t.repetition)
+    metadata = {"study_id": protocol.study.id, "participant_id": subject.participant_id, "condition": t.condition, "block": str(t.block),
+                "repetition": str(t.repetition), "attempt": str(attempt), "seed": str(protocol.seed)}
+    context = recorder_factory(recording, metadata) if recorder_factory is not None and recording is not None else nullcontext(NullRecorder())
+    with context as recorder:
+        outcome = apparatus.run_trial(spec, rng, recorder, cond_dir)
+    store.complete_trial(t, attempt, outcome.measures, outcome.logs, outcome.events, session_id)
+
+
+def _slug(name: str) -> str:
+    return "".join(ch if ch.isalnum() or ch in "-_" else "_" for ch in name)
