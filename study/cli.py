@@ -42,7 +42,7 @@ are not built yet: ``run`` refuses them in one line rather than faking data."""
 
 
 def _fail(message: str, code: int = EXIT_FAILED) -> None:
-    err.print(message, markup=False)
+    typer.echo(message, err=True)
     raise typer.Exit(code)
 
 
@@ -67,14 +67,14 @@ def validate(files: list[Path] = typer.Argument(..., help="protocol files (YAML 
         except ProtocolError as exc:
             bad = True
             for line in exc.problems:
-                err.print(line, markup=False)
+                typer.echo(line, err=True)
             continue
         for line in loaded.warnings:
-            err.print(line, markup=False)
+            typer.echo(line, err=True)
         p = loaded.protocol
         plan = resolve(p)
-        out.print(f"{path}: ok ({len(p.conditions)} conditions, {len(plan.subjects)} participants, {len(plan.trials)} trials, "
-                  f"{p.design.counterbalancing.value} order, apparatus {p.apparatus.kind})", markup=False)
+        typer.echo(f"{path}: ok ({len(p.conditions)} conditions, {len(plan.subjects)} participants, {len(plan.trials)} trials, "
+                  f"{p.design.counterbalancing.value} order, apparatus {p.apparatus.kind})")
     if bad:
         raise typer.Exit(EXIT_INVALID)
 
@@ -93,7 +93,7 @@ def run(
         loaded = load_protocol(protocol)
     except ProtocolError as exc:
         for line in exc.problems:
-            err.print(line, markup=False)
+            typer.echo(line, err=True)
         raise typer.Exit(EXIT_INVALID)
     try:
         apparatus = build_apparatus(loaded.protocol.apparatus)
@@ -112,9 +112,9 @@ def run(
     finally:
         apparatus.close()
     if summary.interrupted:
-        err.print(f"resumed: {len(summary.interrupted)} interrupted trial(s) run again", markup=False)
-    out.print(f"{out_dir}: {summary.trials_run} trials run, {summary.trials_already_done} already done"
-              + (f", {summary.administrations_due} questionnaires due for entry" if summary.administrations_due else ""), markup=False)
+        typer.echo(f"resumed: {len(summary.interrupted)} interrupted trial(s) run again", err=True)
+    typer.echo(f"{out_dir}: {summary.trials_run} trials run, {summary.trials_already_done} already done"
+              + (f", {summary.administrations_due} questionnaires due for entry" if summary.administrations_due else ""))
 
 
 def _recorder_factory():
@@ -148,7 +148,7 @@ def status(study_dir: Path = typer.Argument(..., help="study folder")) -> None:
     out.print(table)
     done = sum(r.trials_done for r in rows)
     total = sum(r.trials_total for r in rows)
-    out.print(f"{done}/{total} trials complete; {sum(r.next_step == 'done' for r in rows)}/{len(rows)} participants done", markup=False)
+    typer.echo(f"{done}/{total} trials complete; {sum(r.next_step == 'done' for r in rows)}/{len(rows)} participants done")
 
 
 @app.command()
@@ -167,7 +167,7 @@ def export(
     except StudyError as exc:
         _fail(str(exc))
     for f in files:
-        out.print(str(f), markup=False)
+        typer.echo(str(f))
 
 
 def main() -> None:  # pragma: no cover - entry point

@@ -54,10 +54,16 @@ class _LineMap:
                 node = child
                 line = node.start_mark.line + 1
                 shown.append(str(part))
+            elif self._is_union_tag(node, part):
+                continue  # pydantic inserts the discriminator's value; it is not part of the data path
             elif i == len(loc) - 1 or not isinstance(part, str) or node is None:
                 shown.append(str(part))
-            # else: a union tag inserted by pydantic (e.g. 'scripted'); not part of the data path
         return ".".join(shown), line
+
+    @staticmethod
+    def _is_union_tag(node: yaml.Node | None, part: Any) -> bool:
+        kind = _LineMap._child(node, "kind")
+        return isinstance(kind, yaml.ScalarNode) and kind.value == str(part)
 
     @staticmethod
     def _child(node: yaml.Node | None, part: Any) -> yaml.Node | None:
