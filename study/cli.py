@@ -170,6 +170,23 @@ def export(
         typer.echo(str(f))
 
 
+@app.command()
+def report(
+    study_dir: Path = typer.Argument(..., help="study folder"),
+    pdf: bool = typer.Option(True, "--pdf/--no-pdf", help="also write report.pdf"),
+) -> None:
+    """Write DIR/report/index.html, report.pdf and results.json from the stored data."""
+    from analysis.report import write_report
+
+    try:
+        files = write_report(study_dir, pdf=pdf)
+    except StudyError as exc:
+        _fail(str(exc))
+    for f in (files.html, files.pdf, files.results):
+        if f is not None:
+            typer.echo(str(f))
+
+
 def main() -> None:  # pragma: no cover - entry point
     app()
 

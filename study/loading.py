@@ -153,6 +153,17 @@ def check_protocol(protocol: StudyProtocol, base_dir: Path) -> tuple[list[tuple[
     for i, inst in enumerate(protocol.instruments.after_each_condition):
         if inst not in known:
             errors.append((("instruments", "after_each_condition", i), f"unknown instrument {inst!r} (known: {', '.join(sorted(known)) or 'none'})"))
+    names = set(protocol.condition_names())
+    given = set(protocol.instruments.after_each_condition)
+    for i, spec in enumerate(protocol.analyses):
+        reference = getattr(spec, "reference", None)
+        if reference is not None and reference not in names:
+            errors.append((("analyses", i, "reference"), f"unknown condition {reference!r} (conditions: {', '.join(protocol.condition_names())})"))
+        instrument = getattr(spec, "instrument", None)
+        if instrument is not None and instrument not in given:
+            errors.append((("analyses", i, "instrument"), f"instrument {instrument!r} is not given after each condition"))
+        if getattr(spec, "test", None) == "paired_vs_reference" and reference is None:
+            errors.append((("analyses", i, "reference"), "paired_vs_reference needs a reference condition"))
     warning = balance_warning(protocol.design.counterbalancing, len(protocol.conditions), protocol.participants.count)
     if warning:
         warnings.append((("design", "counterbalancing"), warning))

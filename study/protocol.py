@@ -15,6 +15,7 @@ from typing import Annotated, Any, Literal, Union
 from pydantic import BaseModel, ConfigDict, Field
 
 from apparatus.specs import APPARATUS_SPECS
+from study.analyses import AnalysisSpec
 from study.counterbalance import Scheme
 from study.population import Participants
 
@@ -72,7 +73,7 @@ class StudyProtocol(_Model):
     instruments: Instruments = Instruments()
     participants: Participants
     apparatus: ApparatusSection
-    analyses: tuple[str, ...] = Field((), description="analyses the report runs (see analysis.registry)")
+    analyses: tuple[AnalysisSpec, ...] = Field((), description="statistics and figures the report runs (study.analyses)")
 
     def condition_names(self) -> tuple[str, ...]:
         return tuple(c.name for c in self.conditions)

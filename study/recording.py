@@ -30,6 +30,7 @@ the process, not a power cut (no fsync).
 
 from __future__ import annotations
 
+import json
 import math
 from collections.abc import Mapping
 from importlib.metadata import version
@@ -141,6 +142,11 @@ _XYZ_FLOAT64 = [
 _BONE_INDICES = [index for bone in BONES for index in bone]
 _JPEG_MAGIC = b"\xff\xd8"
 
+_SLACK_S = 1e-6
+"""Tolerance of rate limits and flush times [s]: keeps a 500 Hz tick grid (t = k / 500 in
+floating point) on a 50 Hz or 10 Hz grid instead of slipping a tick whenever 0.2 + 0.1
+rounds above 0.3."""
+
 
 def _json_number(value: float) -> bytes:
     """``value`` as a JSON number; null for NaN and infinities (JSON has no literal for them)."""
@@ -218,7 +224,7 @@ class McapTrialRecorder:
         self._scene_period_s = None if self.params.scene_rate_hz is None else 1.0 / self.params.scene_rate_hz
         self._next_flush_t = self.params.flush_interval_s if self.params.flush_interval_s is not None else math.inf
         self._scalar_channels: dict[str, foxglove.Channel] = {}
-        self._wrench_channels: dict[str, foxglove.Channel] = {}
+        self._wrench_channels: dict[str, tuple[foxglove.Channel, bytes]] = {}
         self._joint_channels: dict[str, PointCloudChannel] = {}
         self._scene_channels: dict[str, SceneUpdateChannel] = {}
         self._next_scene_t: dict[str, float] = {}
@@ -239,7 +245,7 @@ class McapTrialRecorder:
         log_time = self.start_time_ns + round(t * 1e9)
         if log_time < 0:
             raise RecordingError(f"recording {self.path}: t={t!r} s is before the Unix epoch")
-        if t >= self._next_flush_t:
+        if t + _SLACK_S >= self._next_flush_t:
             self._writer.flush()
             self._next_flush_t = t + self.params.flush_interval_s  # type: ignore[operator]
         return log_time
@@ -293,13 +299,11 @@ class McapTrialRecorder:
             self._next_scene_t[name] = -math.inf
             self._colours[name] = _SKELETON_COLOURS.get(name, _OTHER_COLOURS[len(self._colours) % len(_OTHER_COLOURS)])
         channel.log(
-            PointCloud(timestamp=stamp, frame_id=WORLD_FRAME, pose=_ORIGIN, point_stride=24, fields=_XYZ_FLOAT64, data=arr.astype("<f8").tobytes()),
+            PointCloud(timestamp=stamp, frame_id=WORLD_FRAME, pose=_ORIGIN, point_stride=24, fields=_XYZ_FLOAT64, data=arr.astype("<f8", copy=False).tobytes()),
             log_time=log_time,
         )
-        if t >= self._next_scene_t[name]:
-            # The 1 us slack keeps a 500 Hz tick grid (t = k * 0.002 in floating point) on a
-            # 50 Hz scene grid instead of slipping one tick whenever rounding falls short.
-            self._next_scene_t[name] = -math.inf if self._scene_period_s is None else t + self._scene_period_s - 1e-6
+        if t + _SLACK_S >= self._next_scene_t[name]:
+            self._next_scene_t[name] = -math.inf if self._scene_period_s is None else t + self._scene_period_s
             self._scene_channels[name].log(self._scene(name, stamp, arr), log_time=log_time)
 
     def _scene(self, name: str, stamp: Timestamp, arr: np.ndarray) -> SceneUpdate:
@@ -342,7 +346,10 @@ class McapTrialRecorder:
         q = np.asarray(quaternion_wxyz, dtype=float)
         if p.shape != (3,) or q.shape != (4,):
             raise RecordingError(f"transform {parent}->{child}: expected translation (3,) and quaternion (4,), got {p.shape} and {q.shape}")
-        norm = math.sqrt(float(q @ q))
+        # Plain floats: indexing numpy arrays element by element costs more than the message.
+        px, py, pz = p.tolist()
+        qw, qx, qy, qz = q.tolist()
+        norm = math.sqrt(qw * qw + qx * qx + qy * qy + qz * qz)
         if not abs(norm - 1.0) <= 1e-6:
             raise RecordingError(f"transform {parent}->{child}: quaternion norm is {norm!r}, expected 1")
         if self._transform_channel is None:
@@ -352,8 +359,8 @@ class McapTrialRecorder:
                 timestamp=self._stamp(log_time),
                 parent_frame_id=parent,
                 child_frame_id=child,
-                translation=Vector3(x=float(p[0]), y=float(p[1]), z=float(p[2])),
-                rotation=Quaternion(x=float(q[1]), y=float(q[2]), z=float(q[3]), w=float(q[0])),
+                translation=Vector3(x=px, y=py, z=pz),
+                rotation=Quaternion(x=qx, y=qy, z=qz, w=qw),
             ),
             log_time=log_time,
         )
@@ -365,14 +372,13 @@ class McapTrialRecorder:
         tq = np.asarray(torque, dtype=float)
         if f.shape != (3,) or tq.shape != (3,):
             raise RecordingError(f"wrench '{name}': expected force (3,) and torque (3,), got {f.shape} and {tq.shape}")
-        channel = self._wrench_channels.get(name)
-        if channel is None:
-            channel = self._wrench_channels[name] = self._json_channel(
-                wrench_topic(name), WRENCH_SCHEMA, "wrench", name, {"force_units": "N", "torque_units": "N m"}
-            )
+        entry = self._wrench_channels.get(name)
+        if entry is None:
+            channel = self._json_channel(wrench_topic(name), WRENCH_SCHEMA, "wrench", name, {"force_units": "N", "torque_units": "N m"})
+            entry = self._wrench_channels[name] = (channel, json.dumps(name).encode())
+        channel, frame = entry
         fx, fy, fz = (_json_number(v) for v in f.tolist())
         tx, ty, tz = (_json_number(v) for v in tq.tolist())
-        frame = json_string(name)
         channel.log(
             b'{"t":%b,"frame_id":%b,"force":{"x":%b,"y":%b,"z":%b},"torque":{"x":%b,"y":%b,"z":%b}}'
             % (repr(float(t)).encode(), frame, fx, fy, fz, tx, ty, tz),
@@ -427,7 +433,7 @@ class McapTrialRecorder:
             self._writer.close()
             channels: list = [
                 *self._scalar_channels.values(),
-                *self._wrench_channels.values(),
+                *(channel for channel, _ in self._wrench_channels.values()),
                 *self._joint_channels.values(),
                 *self._scene_channels.values(),
                 *self._image_channels.values(),
@@ -446,13 +452,6 @@ class McapTrialRecorder:
 
     def __exit__(self, exc_type: type[BaseException] | None, exc: BaseException | None, tb: TracebackType | None) -> None:
         self.close("finished" if exc_type is None else f"aborted: {exc_type.__name__}: {exc}")
-
-
-def json_string(text: str) -> bytes:
-    """``text`` as a JSON string literal (quotes and escapes included), UTF-8 encoded."""
-    import json
-
-    return json.dumps(text).encode()
 
 
 __all__ = ["McapTrialRecorder", "RecordingError", "RecordingParams"]

@@ -1,0 +1,70 @@
+"""A stored study as pandas tables, read through the study store's schema only."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+
+import pandas as pd
+import yaml
+
+from study.protocol import StudyProtocol
+from study.store import open_store
+from study.store.interface import Provenance
+from study.tables import tidy
+
+
+@dataclass(frozen=True)
+class StudyData:
+    """Everything the analysis needs from a study folder.
+
+    Attributes:
+        directory: the study folder.
+        protocol: the protocol as stored with the data (not as the file reads today).
+        provenance: where the data came from.
+        participants, trials, measures, logs, responses, administrations: tidy tables
+            (see :mod:`study.tables`).
+    """
+
+    directory: Path
+    protocol: StudyProtocol
+    provenance: Provenance
+    participants: pd.DataFrame
+    trials: pd.DataFrame
+    measures: pd.DataFrame
+    logs: pd.DataFrame
+    responses: pd.DataFrame
+    administrations: pd.DataFrame
+
+    def trial_measures(self, names: tuple[str, ...] | list[str]) -> pd.DataFrame:
+        """Trial-level rows of the named measures: participant_id, condition, block, repetition, measure, value, unit."""
+        m = self.measures
+        return m[m["repetition"].notna() & m["measure"].isin(list(names))].reset_index(drop=True)
+
+    def level_measures(self, names: tuple[str, ...] | list[str]) -> pd.DataFrame:
+        """Participant- and condition-level rows (no repetition) of the named measures."""
+        m = self.measures
+        return m[m["repetition"].isna() & m["measure"].isin(list(names))].reset_index(drop=True)
+
+    def condition_order(self) -> list[str]:
+        return list(self.protocol.condition_names())
+
+
+def load_study(directory: str | Path) -> StudyData:
+    """Read a study folder (raises ``study.errors.StoreError`` if there is none)."""
+    directory = Path(directory)
+    store = open_store(directory)
+    try:
+        prov = store.provenance()
+        if prov is None:
+            from study.errors import StoreError
+
+            raise StoreError(f"{directory}: the store holds no study yet")
+        protocol = StudyProtocol.model_validate(yaml.safe_load(prov.protocol_text))
+        return StudyData(
+            directory=directory, protocol=protocol, provenance=prov,
+            participants=tidy(store, "participants"), trials=tidy(store, "trials"), measures=tidy(store, "measures"),
+            logs=tidy(store, "logs"), responses=tidy(store, "responses"), administrations=store.administrations(),
+        )
+    finally:
+        store.close()

@@ -1,0 +1,203 @@
+"""BIDS motion export (required files, columns and fields) and the tidy table export."""
+
+from __future__ import annotations
+
+import json
+import re
+from datetime import UTC, datetime
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from apparatus.ergonomics.skeleton import JOINTS
+from study.bids_motion import CHANNEL_COLUMNS, bids_label, export_bids_motion, export_timeseries, tidy_timeseries
+from study.recording import McapTrialRecorder, RecordingParams
+from study.timeseries import RecordingError, read_skeletons
+
+START_NS = 1_700_000_000_250_000_000  # 2023-11-14T22:13:20.250000Z
+META = {"study_id": "gola", "participant": "P-07", "condition": "Learnt pose", "repetition": 2, "attempt": 1, "seed": 9}
+
+# Restricted keywords of the BIDS motion spec (modality-specific-files/motion.md).
+COMPONENTS = {"x", "y", "z", "quat_x", "quat_y", "quat_z", "quat_w", "n/a"}
+TYPES = {"ACCEL", "ANGACCEL", "GYRO", "JNTANG", "LATENCY", "MAGN", "MISC", "ORNT", "POS", "VEL"}
+
+
+def _joints(k: int) -> np.ndarray:
+    return np.arange(51, dtype=float).reshape(17, 3) * 0.01 + 0.001 * k
+
+
+@pytest.fixture
+def recording(tmp_path):
+    path = tmp_path / "trial.mcap"
+    with McapTrialRecorder(path, START_NS, META, RecordingParams()) as rec:
+        rec.event(-0.010, "condition start")
+        for k in range(100):
+            t = k / 500.0
+            rec.skeleton("true", t, _joints(k))
+            rec.skeleton("estimated", t, _joints(k) + 0.005)
+            rec.transform("world", "ee", t, np.array([0.5, 0.0, 0.001 * k]), np.array([1.0, 0.0, 0.0, 0.0]))
+            if k % 2 == 0:  # the base frame at half rate: the other rows are missing values
+                rec.transform("world", "base", t, np.array([0.0, 0.01 * k, 0.0]), np.array([0.0, 0.0, 0.0, 1.0]))
+            rec.scalars(t, {"cap": 3.0 + k})
+            rec.wrench("wrist", t, np.array([0.0, 0.0, -9.81]), np.zeros(3))
+        rec.event(0.1, "repetition 2 end")
+    return path
+
+
+def _read_tsv_no_header(path):
+    return pd.read_csv(path, sep="\t", header=None, na_values="n/a", keep_default_na=False)
+
+
+def test_files_follow_the_bids_motion_layout(recording, tmp_path):
+    root = tmp_path / "bids"
+    out = export_bids_motion(recording, root)
+    assert out.complete and out.skipped == ()
+    assert set(out.tracking_systems) == {"true", "estimated", "robot"}
+    files = out.tracking_systems["true"]
+    assert files.motion_tsv == root / "sub-P07" / "motion" / "sub-P07_task-Learntpose_tracksys-true_run-2_motion.tsv"
+    for f in (files.channels_tsv, files.channels_json, files.motion_json):
+        assert f.exists() and f.name.startswith("sub-P07_task-Learntpose_tracksys-true_run-2_")
+    description = json.loads((root / "dataset_description.json").read_text())
+    assert description["BIDSVersion"] and description["Name"] == "gola"
+
+
+@pytest.mark.parametrize("tracksys", ["true", "estimated", "robot"])
+def test_channels_tsv_has_the_required_columns_and_matches_motion_tsv(recording, tmp_path, tracksys):
+    files = export_bids_motion(recording, tmp_path / "bids").tracking_systems[tracksys]
+    channels = pd.read_csv(files.channels_tsv, sep="\t", dtype=str, keep_default_na=False)
+    assert list(channels.columns[:5]) == ["name", "component", "type", "tracked_point", "units"]
+    assert tuple(channels.columns) == CHANNEL_COLUMNS
+    assert set(channels["component"]) <= COMPONENTS and set(channels["type"]) <= TYPES
+    assert channels["name"].is_unique
+    motion = _read_tsv_no_header(files.motion_tsv)
+    # No header row: the first row is data, one column per channel.
+    first_line = files.motion_tsv.read_text().splitlines()[0].split("\t")
+    assert first_line[0] == "0.000000"
+    assert motion.shape[1] == len(channels)
+    assert motion.shape[0] == 100
+    latency = channels.index[channels["type"] == "LATENCY"]
+    np.testing.assert_allclose(motion[latency[0]], np.arange(100) / 500.0, atol=1e-9)
+    pos = channels[channels["type"] == "POS"]
+    assert set(pos["units"]) == {"m"}
+
+
+def test_skeleton_values_and_sidecar(recording, tmp_path):
+    files = export_bids_motion(recording, tmp_path / "bids").tracking_systems["true"]
+    channels = pd.read_csv(files.channels_tsv, sep="\t", dtype=str, keep_default_na=False)
+    assert channels["tracked_point"].iloc[1:].tolist() == [j for j in JOINTS for _ in range(3)]
+    assert channels["name"].iloc[1:4].tolist() == ["pelvis_x", "pelvis_y", "pelvis_z"]
+    motion = _read_tsv_no_header(files.motion_tsv).to_numpy()
+    expected = read_skeletons(recording, "true").joints.reshape(100, 51)
+    np.testing.assert_allclose(motion[:, 1:], expected, rtol=1e-8)
+    sidecar = json.loads(files.motion_json.read_text())
+    assert sidecar["TaskName"] == "Learnt pose"
+    assert sidecar["SamplingFrequency"] == 500.0
+    assert sidecar["SamplingFrequencyEffective"] == pytest.approx(500.0)
+    assert "true skeleton" in sidecar["TrackingSystemName"]
+    assert sidecar["MotionChannelCount"] == 52 and sidecar["POSChannelCount"] == 51 and sidecar["TrackedPointsCount"] == 17
+    assert sidecar["RecordingDuration"] == pytest.approx(0.198)
+    assert sidecar["SpatialAxes"] == "ALS"
+    frames = json.loads(files.channels_json.read_text())
+    assert frames["reference_frame"]["Levels"]["global"]["SpatialAxes"] == "ALS"
+
+
+def test_robot_frames_have_quaternions_and_missing_values(recording, tmp_path):
+    files = export_bids_motion(recording, tmp_path / "bids").tracking_systems["robot"]
+    channels = pd.read_csv(files.channels_tsv, sep="\t", dtype=str, keep_default_na=False)
+    base = channels[channels["tracked_point"] == "base"]
+    assert base["component"].tolist() == ["x", "y", "z", "quat_x", "quat_y", "quat_z", "quat_w"]
+    assert base["type"].tolist() == ["POS"] * 3 + ["ORNT"] * 4
+    motion = _read_tsv_no_header(files.motion_tsv)
+    y = motion[channels.index[channels["name"] == "base_y"][0]]
+    assert y.iloc[0::2].tolist() == pytest.approx([0.01 * k for k in range(0, 100, 2)])
+    assert y.iloc[1::2].isna().all()
+    assert "n/a" in files.motion_tsv.read_text()
+    qz = motion[channels.index[channels["name"] == "base_quat_z"][0]]
+    assert qz.iloc[0] == 1.0  # w-x-y-z (0, 0, 0, 1) is a half turn about z
+    sidecar = json.loads(files.motion_json.read_text())
+    assert sidecar["ORNTChannelCount"] == 8 and sidecar["POSChannelCount"] == 6 and sidecar["MissingValues"] == "n/a"
+
+
+def test_events_and_scans(recording, tmp_path):
+    root = tmp_path / "bids"
+    out = export_bids_motion(recording, root)
+    # Events attach to the first tracking system in label order.
+    assert out.events_tsv.name == "sub-P07_task-Learntpose_tracksys-estimated_run-2_events.tsv"
+    events = pd.read_csv(out.events_tsv, sep="\t")
+    assert list(events.columns) == ["onset", "duration", "value"]
+    assert events["onset"].tolist() == pytest.approx([-0.01, 0.1])
+    assert events["value"].tolist() == ["condition start", "repetition 2 end"]
+    scans = pd.read_csv(out.scans_tsv, sep="\t", dtype=str)
+    assert list(scans.columns) == ["filename", "acq_time"]
+    assert len(scans) == 3 and all(f.startswith("motion/") for f in scans["filename"])
+    assert set(scans["acq_time"]) == {"2023-11-14T22:13:20.250000Z"}
+    assert datetime.fromtimestamp(START_NS / 1e9, tz=UTC).strftime("%Y-%m-%dT%H:%M:%S.%fZ") == "2023-11-14T22:13:20.250000Z"
+    # A second run of the same subject adds rows and keeps the first run's.
+    export_bids_motion(recording, root, run=3)
+    scans = pd.read_csv(out.scans_tsv, sep="\t", dtype=str)
+    assert len(scans) == 6 and scans["filename"].str.contains("run-2").sum() == 3
+
+
+def test_truncated_recording_exports_its_finished_chunks(recording, tmp_path):
+    cut = tmp_path / "cut.mcap"
+    data = recording.read_bytes()
+    cut.write_bytes(data[: len(data) // 2])
+    out = export_bids_motion(cut, tmp_path / "bids")
+    assert not out.complete
+    sidecar = json.loads(next(iter(out.tracking_systems.values())).motion_json.read_text())
+    assert "truncated" in sidecar["SubjectArtefactDescription"]
+
+
+def test_labels_and_nothing_to_export(tmp_path):
+    assert bids_label("P-07 a", "subject") == "P07a"
+    with pytest.raises(RecordingError, match="subject '--' has no letters or digits"):
+        bids_label("--", "subject")
+    path = tmp_path / "scalars_only.mcap"
+    with McapTrialRecorder(path, START_NS, META) as rec:
+        rec.scalars(0.0, {"cap": 1.0})
+    with pytest.raises(RecordingError, match="no skeleton or transform with at least 2 samples"):
+        export_bids_motion(path, tmp_path / "bids")
+
+
+def test_tidy_table(recording):
+    table, events = tidy_timeseries(recording)
+    assert list(table.columns) == ["study_id", "participant", "condition", "repetition", "attempt", "t", "kind", "source", "frame", "variable", "value", "unit"]
+    assert table.attrs["complete"] is True
+    counts = table["kind"].value_counts()
+    assert counts["scalar"] == 100
+    assert counts["skeleton"] == 2 * 100 * 51
+    assert counts["transform"] == (100 + 50) * 7
+    assert counts["wrench"] == 100 * 6
+    assert (table["participant"] == "P-07").all() and (table["repetition"] == 2).all()
+    row = table[(table["source"] == "true") & (table["variable"] == "left_wrist_z") & (table["t"] == 0.01)]
+    assert row["value"].item() == pytest.approx(_joints(5)[13, 2]) and row["unit"].item() == "m"
+    fz = table[(table["kind"] == "wrench") & (table["variable"] == "fz")]
+    assert set(fz["value"]) == {-9.81} and set(fz["unit"]) == {"N"}
+    assert table["t"].is_monotonic_increasing
+    assert events["text"].tolist() == ["condition start", "repetition 2 end"]
+
+
+@pytest.mark.parametrize("fmt", ["parquet", "csv"])
+def test_export_timeseries_writes_readable_tables(recording, tmp_path, fmt):
+    out = export_timeseries(recording, tmp_path / "tidy", fmt)
+    assert out.timeseries.name == f"trial_timeseries.{fmt}" and out.events.name == f"trial_events.{fmt}"
+    read = pd.read_parquet if fmt == "parquet" else pd.read_csv
+    table = read(out.timeseries)
+    assert len(table) == out.rows == 100 + 2 * 100 * 51 + 150 * 7 + 100 * 6
+    expected, _ = tidy_timeseries(recording)
+    np.testing.assert_allclose(table["value"].to_numpy(), expected["value"].to_numpy())
+    assert read(out.events)["text"].tolist() == ["condition start", "repetition 2 end"]
+
+
+def test_export_timeseries_rejects_unknown_format(recording, tmp_path):
+    with pytest.raises(RecordingError, match="format must be 'parquet' or 'csv', got 'xlsx'"):
+        export_timeseries(recording, tmp_path, "xlsx")  # type: ignore[arg-type]
+
+
+def test_acq_time_regex(recording, tmp_path):
+    out = export_bids_motion(recording, tmp_path / "bids", subject="S1", session="A", task="reach", run=1)
+    assert out.scans_tsv.name == "sub-S1_ses-A_scans.tsv"
+    assert out.tracking_systems["true"].motion_tsv.parent == tmp_path / "bids" / "sub-S1" / "ses-A" / "motion"
+    acq = pd.read_csv(out.scans_tsv, sep="\t", dtype=str)["acq_time"]
+    assert all(re.fullmatch(r"\d{4}-\d\d-\d\dT\d\d:\d\d:\d\d\.\d{6}Z", a) for a in acq)

@@ -1,0 +1,372 @@
+"""McapTrialRecorder: round trip of every channel type, Foxglove schemas, errors, lifetime."""
+
+from __future__ import annotations
+
+import json
+import math
+
+import cv2
+import foxglove.messages as fm
+import numpy as np
+import pytest
+from google.protobuf import descriptor_pb2
+from mcap.reader import make_reader
+from mcap_protobuf.decoder import DecoderFactory
+
+from apparatus.ergonomics.skeleton import BONES, JOINTS
+from apparatus.interface import Recorder
+from study.recording import McapTrialRecorder, RecordingParams
+from study.timeseries import (
+    RecordingError,
+    read_events,
+    read_images,
+    read_metadata,
+    read_scalars,
+    read_skeletons,
+    read_transforms,
+    read_wrenches,
+    summarize,
+)
+
+START_NS = 1_700_000_000_123_456_789
+META = {"study_id": "gola", "participant": "P07", "condition": "Learnt", "repetition": 2, "attempt": 1, "seed": 1234}
+
+
+def _joints(k: int) -> np.ndarray:
+    """A deterministic, non-trivial skeleton for tick ``k``."""
+    base = np.arange(51, dtype=float).reshape(17, 3) / 50.0
+    return base + np.sin(0.01 * k + np.arange(51).reshape(17, 3))
+
+
+def _jpeg(value: int) -> bytes:
+    image = np.full((24, 32, 3), value, dtype=np.uint8)
+    ok, buf = cv2.imencode(".jpg", image)
+    assert ok
+    return buf.tobytes()
+
+
+@pytest.fixture
+def recorded(tmp_path):
+    """A closed recording with every channel type, and what was written into it."""
+    path = tmp_path / "trial.mcap"
+    written = {"t": [], "true": [], "est": []}
+    with McapTrialRecorder(path, START_NS, META, RecordingParams(scene_rate_hz=None)) as rec:
+        for k in range(200):
+            t = k / 500.0
+            written["t"].append(t)
+            rec.scalars(t, {"cap": 5.0 + k, "gamma": math.nan if k == 3 else 0.5 * k, "inf": math.inf})
+            rec.skeleton("true", t, _joints(k))
+            rec.skeleton("estimated", t, _joints(k) + 0.01)
+            written["true"].append(_joints(k))
+            written["est"].append(_joints(k) + 0.01)
+            angle = 0.01 * k
+            rec.transform("world", "ee", t, np.array([0.1, 0.2, 0.3 + 0.001 * k]), np.array([math.cos(angle / 2), 0.0, 0.0, math.sin(angle / 2)]))
+            rec.wrench("wrist", t, np.array([1.0, -2.0, 3.0 * k]), np.array([0.1, 0.2, -0.3]))
+            if k % 50 == 0:
+                rec.event(t, f"repetition marker {k}")
+            if k % 100 == 0:
+                rec.image("front", t, _jpeg(k), "camera_front")
+    return path, written
+
+
+def test_recorder_satisfies_the_recorder_protocol(tmp_path):
+    with McapTrialRecorder(tmp_path / "a.mcap", START_NS, META) as rec:
+        assert isinstance(rec, Recorder)
+
+
+def test_round_trip_scalars(recorded):
+    path, written = recorded
+    long = read_scalars(path)
+    assert long.attrs["complete"] is True
+    assert list(long.columns) == ["t", "channel", "value"]
+    cap = long[long["channel"] == "cap"]
+    np.testing.assert_allclose(cap["t"].to_numpy(), written["t"], atol=1e-9)
+    np.testing.assert_array_equal(cap["value"].to_numpy(), 5.0 + np.arange(200))
+    gamma = long[long["channel"] == "gamma"]["value"].to_numpy()
+    assert math.isnan(gamma[3]) and gamma[4] == 2.0
+    # JSON has no infinity: non-finite values are stored as null and read as NaN.
+    assert long[long["channel"] == "inf"]["value"].isna().all()
+    wide = read_scalars(path, ["cap", "gamma"], wide=True)
+    assert list(wide.columns) == ["cap", "gamma"] and len(wide) == 200
+    assert wide["cap"].iloc[10] == 15.0
+
+
+def test_round_trip_skeletons_are_lossless(recorded):
+    path, written = recorded
+    for name, key in (("true", "true"), ("estimated", "est")):
+        series = read_skeletons(path, name)
+        assert series.joints.shape == (200, 17, 3)
+        np.testing.assert_array_equal(series.joints, np.array(written[key]))
+        np.testing.assert_allclose(series.t, written["t"], atol=1e-9)
+
+
+def test_round_trip_transforms_wrenches_events_images(recorded):
+    path, _ = recorded
+    tf = read_transforms(path)
+    assert list(tf.columns) == ["t", "parent", "child", "x", "y", "z", "qw", "qx", "qy", "qz"]
+    row = tf.iloc[100]
+    assert (row["parent"], row["child"]) == ("world", "ee")
+    assert row["z"] == pytest.approx(0.4)
+    # w-x-y-z in, w-x-y-z out (Foxglove stores x, y, z, w).
+    assert row["qw"] == pytest.approx(math.cos(0.5)) and row["qz"] == pytest.approx(math.sin(0.5)) and row["qx"] == 0.0
+    wr = read_wrenches(path)
+    assert list(wr.columns) == ["t", "name", "fx", "fy", "fz", "tx", "ty", "tz"]
+    assert wr.iloc[7][["fx", "fy", "fz", "tx", "ty", "tz"]].tolist() == [1.0, -2.0, 21.0, 0.1, 0.2, -0.3]
+    ev = read_events(path)
+    assert ev["text"].tolist() == [f"repetition marker {k}" for k in (0, 50, 100, 150)]
+    np.testing.assert_allclose(ev["t"], [0.0, 0.1, 0.2, 0.3], atol=1e-9)
+    assert set(ev["level"]) == {"INFO"}
+    frames = read_images(path, "front")
+    assert [f.t for f in frames] == pytest.approx([0.0, 0.2])
+    assert frames[1].data == _jpeg(100) and frames[1].format == "jpeg" and frames[1].frame_id == "camera_front"
+    decoded = cv2.imdecode(np.frombuffer(frames[1].data, np.uint8), cv2.IMREAD_COLOR)
+    assert decoded.shape == (24, 32, 3)
+
+
+def test_metadata_and_summary(recorded):
+    path, _ = recorded
+    meta = read_metadata(path)
+    assert meta["hrcstudy.trial"] == {**{k: str(v) for k, v in META.items()}, "start_time_ns": str(START_NS)}
+    assert meta["hrcstudy.recording"]["joint_names"].split(",") == list(JOINTS)
+    summary = summarize(path)
+    assert summary.complete and summary.status == "finished"
+    assert summary.start_time_ns == START_NS
+    topics = {c.topic: c for c in summary.channels}
+    assert set(topics) == {
+        "/scalars/cap",
+        "/scalars/gamma",
+        "/scalars/inf",
+        "/skeleton/true/joints",
+        "/skeleton/true/scene",
+        "/skeleton/estimated/joints",
+        "/skeleton/estimated/scene",
+        "/tf",
+        "/wrench/wrist",
+        "/events",
+        "/camera/front/image",
+    }
+    assert topics["/tf"].message_count == 200 and topics["/events"].message_count == 4
+    assert topics["/camera/front/image"].kind == "image" and topics["/camera/front/image"].name == "front"
+    assert summary.t_start == 0.0 and summary.t_end == pytest.approx(0.398)
+
+
+def test_log_times_are_wall_clock(recorded):
+    path, _ = recorded
+    with path.open("rb") as f:
+        reader = make_reader(f)
+        stats = reader.get_summary().statistics
+    assert stats.message_start_time == START_NS
+    assert stats.message_end_time == START_NS + 398_000_000
+
+
+# Fields (name, number, protobuf type) of Foxglove's published schemas, from
+# foxglove/foxglove-sdk schemas/proto/foxglove/<Name>.proto. Type numbers are
+# google.protobuf.FieldDescriptorProto.Type: 1 double, 7 fixed32, 8 bool, 9 string,
+# 11 message, 12 bytes, 14 enum. Fields numbered 100+ (message_id, lineage) were added in
+# later releases and are not required here.
+PUBLISHED = {
+    "foxglove.SceneUpdate": {"SceneUpdate": [("deletions", 1, 11), ("entities", 2, 11)]},
+    "foxglove.SceneEntity": {
+        "SceneEntity": [
+            ("timestamp", 1, 11), ("frame_id", 2, 9), ("id", 3, 9), ("lifetime", 4, 11), ("frame_locked", 5, 8),
+            ("metadata", 6, 11), ("arrows", 7, 11), ("cubes", 8, 11), ("spheres", 9, 11), ("cylinders", 10, 11),
+            ("lines", 11, 11), ("triangles", 12, 11), ("texts", 13, 11), ("models", 14, 11),
+        ]
+    },
+    "foxglove.SpherePrimitive": {"SpherePrimitive": [("pose", 1, 11), ("size", 2, 11), ("color", 3, 11)]},
+    "foxglove.LinePrimitive": {
+        "LinePrimitive": [("type", 1, 14), ("pose", 2, 11), ("thickness", 3, 1), ("scale_invariant", 4, 8), ("points", 5, 11), ("color", 6, 11), ("colors", 7, 11), ("indices", 8, 7)]
+    },
+    "foxglove.FrameTransform": {
+        "FrameTransform": [("timestamp", 1, 11), ("parent_frame_id", 2, 9), ("child_frame_id", 3, 9), ("translation", 4, 11), ("rotation", 5, 11)]
+    },
+    "foxglove.PointCloud": {
+        "PointCloud": [("timestamp", 1, 11), ("frame_id", 2, 9), ("pose", 3, 11), ("point_stride", 4, 7), ("fields", 5, 11), ("data", 6, 12)]
+    },
+    "foxglove.PackedElementField": {"PackedElementField": [("name", 1, 9), ("offset", 2, 7), ("type", 3, 14)]},
+    "foxglove.Log": {"Log": [("timestamp", 1, 11), ("level", 2, 14), ("message", 3, 9), ("name", 4, 9), ("file", 5, 9), ("line", 6, 7)]},
+    "foxglove.CompressedImage": {"CompressedImage": [("timestamp", 1, 11), ("frame_id", 4, 9), ("data", 2, 12), ("format", 3, 9)]},
+    "foxglove.Vector3": {"Vector3": [("x", 1, 1), ("y", 2, 1), ("z", 3, 1)]},
+    "foxglove.Quaternion": {"Quaternion": [("x", 1, 1), ("y", 2, 1), ("z", 3, 1), ("w", 4, 1)]},
+    "foxglove.Pose": {"Pose": [("position", 1, 11), ("orientation", 2, 11)]},
+    "foxglove.Color": {"Color": [("r", 1, 1), ("g", 2, 1), ("b", 3, 1), ("a", 4, 1)]},
+    "foxglove.Point3": {"Point3": [("x", 1, 1), ("y", 2, 1), ("z", 3, 1)]},
+}
+
+
+def _file_schemas(path):
+    with path.open("rb") as f:
+        summary = make_reader(f).get_summary()
+    return {schema.name: schema for schema in summary.schemas.values()}
+
+
+def _messages(schema) -> dict[str, descriptor_pb2.DescriptorProto]:
+    fds = descriptor_pb2.FileDescriptorSet.FromString(schema.data)
+    return {f"{fd.package}.{msg.name}": msg for fd in fds.file for msg in fd.message_type}
+
+
+def test_protobuf_schemas_are_foxgloves_published_ones(recorded):
+    path, _ = recorded
+    schemas = _file_schemas(path)
+    expected_top = {
+        "foxglove.SceneUpdate": fm.SceneUpdate,
+        "foxglove.FrameTransform": fm.FrameTransform,
+        "foxglove.PointCloud": fm.PointCloud,
+        "foxglove.Log": fm.Log,
+        "foxglove.CompressedImage": fm.CompressedImage,
+    }
+    assert set(expected_top) <= set(schemas)
+    checked = set()
+    for name, cls in expected_top.items():
+        schema = schemas[name]
+        assert schema.encoding == "protobuf"
+        # The very definition shipped in foxglove-sdk ...
+        assert schema.data == cls.get_schema().data
+        # ... and it has the fields of the published .proto files.
+        messages = _messages(schema)
+        for full_name, table in PUBLISHED.items():
+            if full_name not in messages:
+                continue
+            fields = {f.name: (f.number, f.type) for f in messages[full_name].field}
+            for field, number, kind in table[full_name.split(".")[1]]:
+                assert fields.get(field) == (number, kind), f"{full_name}.{field}"
+            checked.add(full_name)
+    assert checked == set(PUBLISHED)
+
+
+def test_json_schemas_describe_the_messages(recorded):
+    path, _ = recorded
+    schemas = _file_schemas(path)
+    with path.open("rb") as f:
+        reader = make_reader(f)
+        seen = {}
+        for schema, channel, message in reader.iter_messages(topics=["/scalars/cap", "/wrench/wrist"]):
+            seen.setdefault(schema.name, json.loads(message.data))
+    scalar_schema = json.loads(schemas["hrcstudy.Scalar"].data)
+    wrench_schema = json.loads(schemas["hrcstudy.Wrench"].data)
+    assert schemas["hrcstudy.Scalar"].encoding == "jsonschema"
+    assert scalar_schema["title"] == "hrcstudy.Scalar" and scalar_schema["type"] == "object"
+    assert set(seen["hrcstudy.Scalar"]) == set(scalar_schema["properties"]) == set(scalar_schema["required"])
+    assert set(seen["hrcstudy.Wrench"]) == set(wrench_schema["properties"]) == set(wrench_schema["required"])
+    assert set(seen["hrcstudy.Wrench"]["force"]) == {"x", "y", "z"}
+    assert seen["hrcstudy.Wrench"]["frame_id"] == "wrist"
+
+
+def _scenes(path, name):
+    factory = DecoderFactory()
+    with path.open("rb") as f:
+        return [dec for _, _, _, dec in make_reader(f, decoder_factories=[factory]).iter_decoded_messages(topics=[f"/skeleton/{name}/scene"])]
+
+
+def test_scene_has_a_sphere_per_joint_and_the_bones(recorded):
+    path, written = recorded
+    scenes = _scenes(path, "true")
+    assert len(scenes) == 200
+    entity = scenes[5].entities[0]
+    assert entity.frame_id == "world" and entity.id == "skeleton/true"
+    assert entity.timestamp.seconds * 10**9 + entity.timestamp.nanos == START_NS + 10_000_000
+    spheres = np.array([[s.pose.position.x, s.pose.position.y, s.pose.position.z] for s in entity.spheres])
+    np.testing.assert_allclose(spheres, written["true"][5])
+    (line,) = entity.lines
+    assert line.DESCRIPTOR.fields_by_name["type"].enum_type.values_by_number[line.type].name == "LINE_LIST"
+    pairs = list(zip(line.indices[0::2], line.indices[1::2]))
+    assert pairs == [tuple(b) for b in BONES]
+    np.testing.assert_allclose([[p.x, p.y, p.z] for p in line.points], written["true"][5])
+
+
+def test_scene_rate_is_limited_and_raw_joints_are_not(tmp_path):
+    path = tmp_path / "rate.mcap"
+    with McapTrialRecorder(path, START_NS, META, RecordingParams(scene_rate_hz=50.0)) as rec:
+        for k in range(500):  # 1 s at 500 Hz
+            rec.skeleton("true", k / 500.0, _joints(k))
+    counts = {c.topic: c.message_count for c in summarize(path).channels}
+    assert counts["/skeleton/true/joints"] == 500
+    assert counts["/skeleton/true/scene"] == 50
+
+
+def test_non_finite_joints_stay_raw_and_leave_the_scene(tmp_path):
+    path = tmp_path / "nan.mcap"
+    joints = _joints(0)
+    joints[13] = np.nan  # left wrist lost by the pose estimator
+    with McapTrialRecorder(path, START_NS, META, RecordingParams(scene_rate_hz=None)) as rec:
+        rec.skeleton("estimated", 0.0, joints)
+    raw = read_skeletons(path, "estimated").joints[0]
+    assert np.isnan(raw[13]).all() and np.array_equal(raw[:13], joints[:13])
+    entity = _scenes(path, "estimated")[0].entities[0]
+    assert len(entity.spheres) == 16
+    assert len(entity.lines[0].indices) == 2 * (len(BONES) - 1)  # the elbow-wrist bone is gone
+    points = np.array([[p.x, p.y, p.z] for p in entity.lines[0].points])
+    assert np.isfinite(points).all()
+
+
+def test_existing_file_is_never_overwritten(tmp_path):
+    path = tmp_path / "done.mcap"
+    path.write_bytes(b"finished attempt")
+    with pytest.raises(RecordingError, match="already exists"):
+        McapTrialRecorder(path, START_NS, META)
+    assert path.read_bytes() == b"finished attempt"
+
+
+def test_metadata_must_name_the_trial(tmp_path):
+    with pytest.raises(RecordingError, match=r"lacks \['attempt', 'seed'\]"):
+        McapTrialRecorder(tmp_path / "m.mcap", START_NS, {k: v for k, v in META.items() if k not in ("attempt", "seed")})
+
+
+def test_bad_inputs_are_named(tmp_path):
+    with McapTrialRecorder(tmp_path / "bad.mcap", START_NS, META) as rec:
+        with pytest.raises(RecordingError, match=r"skeleton 'true': expected joints of shape \(17, 3\), got \(16, 3\)"):
+            rec.skeleton("true", 0.0, np.zeros((16, 3)))
+        with pytest.raises(RecordingError, match="transform world->ee: quaternion norm is 2.0"):
+            rec.transform("world", "ee", 0.0, np.zeros(3), np.array([2.0, 0.0, 0.0, 0.0]))
+        with pytest.raises(RecordingError, match=r"wrench 'wrist': expected force \(3,\)"):
+            rec.wrench("wrist", 0.0, np.zeros(2), np.zeros(3))
+        with pytest.raises(RecordingError, match="image 'front': data is not JPEG"):
+            rec.image("front", 0.0, b"\x89PNG....", "cam")
+        with pytest.raises(RecordingError, match="time must be finite"):
+            rec.scalars(math.nan, {"cap": 1.0})
+
+
+def test_closed_recorder_refuses_writes_and_close_is_idempotent(tmp_path):
+    rec = McapTrialRecorder(tmp_path / "c.mcap", START_NS, META)
+    rec.close()
+    rec.close()
+    assert rec.closed
+    with pytest.raises(RecordingError, match="is closed"):
+        rec.event(0.0, "late")
+
+
+def test_exception_in_block_is_recorded_and_file_is_still_complete(tmp_path):
+    path = tmp_path / "abort.mcap"
+    with pytest.raises(ZeroDivisionError):
+        with McapTrialRecorder(path, START_NS, META) as rec:
+            rec.scalars(0.0, {"cap": 1.0})
+            1 / 0
+    summary = summarize(path)
+    assert summary.complete
+    assert summary.status == "aborted: ZeroDivisionError: division by zero"
+    assert read_scalars(path)["value"].tolist() == [1.0]
+
+
+def test_two_recorders_at_once_keep_their_channels_apart(tmp_path):
+    a, b = tmp_path / "a.mcap", tmp_path / "b.mcap"
+    with McapTrialRecorder(a, START_NS, META) as ra, McapTrialRecorder(b, START_NS, {**META, "attempt": 2}) as rb:
+        for k in range(10):
+            ra.scalars(k / 500, {"cap": 1.0})
+            rb.scalars(k / 500, {"gamma": 2.0})
+    assert set(read_scalars(a)["channel"]) == {"cap"}
+    assert set(read_scalars(b)["channel"]) == {"gamma"}
+    assert read_metadata(b)["hrcstudy.trial"]["attempt"] == "2"
+
+
+def test_periodic_flush_finishes_chunks_by_trial_time(tmp_path):
+    path = tmp_path / "flush.mcap"
+    params = RecordingParams(chunk_size_bytes=64 * 1024 * 1024, flush_interval_s=0.1)
+    with McapTrialRecorder(path, START_NS, params=params, metadata=META) as rec:
+        for k in range(500):
+            rec.scalars(k / 500, {"cap": float(k)})
+    with path.open("rb") as f:
+        chunks = make_reader(f).get_summary().chunk_indexes
+    # Far below the chunk size, so only the 0.1 s flushes cut chunks: 1 s -> 10 chunks.
+    assert len(chunks) == 10
+    starts = sorted((c.message_start_time - START_NS) / 1e9 for c in chunks)
+    np.testing.assert_allclose(starts, np.arange(10) * 0.1, atol=1e-9)
