@@ -1,0 +1,1 @@
+"""Seed 001's ergo-interactive co-carrying: demonstration data and the Riemannian DMP."""
