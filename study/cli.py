@@ -187,6 +187,29 @@ def report(
             typer.echo(str(f))
 
 
+@app.command()
+def score(
+    frames: Path = typer.Argument(..., help="skeleton frames: CSV (51 joint coordinate columns) or JSON; see docs/ergonomics.md"),
+    to: Path | None = typer.Option(None, "--to", help="write the per-frame table here (.csv or .json) instead of printing it"),
+) -> None:
+    """Score skeleton frames: angles, RULA body-part scores, CAP and its parts, gamma with q1..q3."""
+    from apparatus.ergonomics.frames_io import read_frames, score_frames, write_results
+
+    try:
+        f = read_frames(frames)
+        table = score_frames(f.joints, frame=f.frame, t=f.t)
+    except ApparatusError as exc:
+        _fail(str(exc), EXIT_INVALID)
+    if to is None:
+        typer.echo(table.to_csv(index=False), nl=False)
+    else:
+        try:
+            write_results(table, to)
+        except ApparatusError as exc:
+            _fail(str(exc), EXIT_INVALID)
+        typer.echo(f"{to}: {len(table)} frames scored")
+
+
 def main() -> None:  # pragma: no cover - entry point
     app()
 
