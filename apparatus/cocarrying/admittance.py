@@ -1,0 +1,185 @@
+"""Seed 001's admittance-like controller (eqs. 18-22): forces reshape the learned trajectory.
+
+Per control tick (``dt = 1/rate_hz``), with diagonal K_d, D_d (3, 3)::
+
+    F          = F_ergo + F_inter                                   (18)
+    pdot_a(t)  = D_d^-1 (F - K_d p_a(t-1))                          (19)
+    p_a(t)     = p_a(t-1) + pdot_a(t) dt                            (20)
+
+Eqs. 19-20 are an explicit-Euler discretisation of the first-order system
+``D_d pdot_a + K_d p_a = F``: a step force F drives ``p_a`` to ``F / K_d`` with time constant
+``D_d / K_d``. With the seed's K_d = 200 I [N/m] and D_d = 2 sqrt(200) I [N s/m] (a
+"critical damping" value borrowed from second-order admittances; here there is no mass)
+that is 0.141 s, and 30 N moves the reference by 0.15 m.
+
+Trajectory adjustment, two readings (``adjustment``):
+
+* ``"offset"`` (default): ``p_hat = p + p_a`` and ``z_hat = z + tau pdot_a``. ``p_a`` is a
+  displacement [m] of the learned position ``p`` (the DMP state is left alone), and the
+  DMP velocity state ``z`` (eq. 1: ``tau pdot = z``) gains the matching term, so that
+  ``z_hat / tau`` is the time derivative of ``p_hat``. Eq. 22's ``dt / tau`` factor is
+  replaced by ``tau`` on purpose: the whole-body controller's feedback gain is only
+  K = 0.1 /s (eq. 15), so the hand follows a displacement it is not also given as a
+  feed-forward velocity with a 10 s time constant; with ``z_hat / tau`` as the
+  feed-forward it follows eq. 19's 0.14 s response (a test measures 0.142 s).
+* ``"literal"``: eqs. 21-22 as printed, ``p_hat = p + p_a dt`` and ``z_hat = z + pdot_a dt /
+  tau``. With ``p_a`` a displacement, eq. 21 moves the reference by ``p_a dt`` (0.3 mm for
+  30 N) -- a notation slip if ``p_hat`` is the commanded position. It does make sense if
+  the caller writes ``p_hat``, ``z_hat`` back into the DMP state every tick (the paper's
+  "displacement for each control loop"): the increments then accumulate and ``p_a`` acts
+  as a velocity [m/s] of the reference, while the DMP's attractor pulls back to the goal.
+
+No adjustment in the last part of the task (seed: the last 30 %, 16-22.5 s): once
+``progress >= 1 - freeze_fraction`` the forces are ignored and, by ``freeze_mode``:
+
+* ``"hold"`` (default): ``p_a`` keeps its last value and ``pdot_a = 0``. In the offset
+  reading the reference stays shifted by ``p_a`` (the box lands ``p_a`` away from the
+  learned goal); in the literal reading no more increments are added (``p_hat = p``,
+  ``z_hat = z``).
+* ``"release"``: eqs. 19-20 keep running with F = 0, so ``p_a`` relaxes to 0 with time
+  constant ``D_d / K_d`` and the offset reference returns to the learned trajectory.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Annotated, Literal, NamedTuple
+
+import numpy as np
+from pydantic import Field
+
+from apparatus.errors import ApparatusError
+from apparatus.interface import Params
+
+Positive = Annotated[float, Field(gt=0)]
+_CRITICAL_DAMPING = 2.0 * math.sqrt(200.0)
+
+
+class AdmittanceError(ApparatusError):
+    """Bad admittance parameters or input."""
+
+
+class AdmittanceParams(Params):
+    """Eqs. 19-22 settings (defaults: seed 001, Section III-C)."""
+
+    rate_hz: float = Field(500.0, gt=0, le=10_000, description="control rate 1/dt [Hz]")
+    stiffness_n_per_m: tuple[Positive, Positive, Positive] = Field(
+        (200.0, 200.0, 200.0), description="diagonal of K_d [N/m]: k_i = 200"
+    )
+    damping_n_s_per_m: tuple[Positive, Positive, Positive] = Field(
+        (_CRITICAL_DAMPING,) * 3, description="diagonal of D_d [N s/m]: 2 sqrt(k_i)"
+    )
+    freeze_fraction: float = Field(0.3, ge=0, le=1, description="final fraction of the task without adjustment [1]")
+    freeze_mode: Literal["hold", "release"] = Field("hold", description="what p_a does while frozen")
+    adjustment: Literal["offset", "literal"] = Field("offset", description="reading of eqs. 21-22")
+
+    def model_post_init(self, __context: object) -> None:
+        dt = 1.0 / self.rate_hz
+        for axis, (k, d) in enumerate(zip(self.stiffness_n_per_m, self.damping_n_s_per_m)):
+            if dt * k / d >= 2.0:
+                raise AdmittanceError(
+                    f"axis {axis}: dt K_d / D_d = {dt * k / d:.3g} >= 2 makes eqs. 19-20 unstable; raise rate_hz or damping"
+                )
+
+
+class AdmittanceStep(NamedTuple):
+    """One tick's result; vectors (3,).
+
+    Attributes:
+        position: p_hat [m].
+        velocity: z_hat, in the DMP's scaled-velocity units (``tau`` times [m/s]).
+        displacement: p_a after this tick.
+        displacement_rate: pdot_a of this tick [m/s] (0 while held).
+        force: F = F_ergo + F_inter [N] (what eq. 19 used; 0 while frozen).
+        frozen: whether this tick was in the no-adjustment window.
+    """
+
+    position: np.ndarray
+    velocity: np.ndarray
+    displacement: np.ndarray
+    displacement_rate: np.ndarray
+    force: np.ndarray
+    frozen: bool
+
+
+class AdmittanceController:
+    """Stateful eqs. 18-22; one :meth:`step` per control tick."""
+
+    def __init__(self, params: AdmittanceParams) -> None:
+        self.params = params
+        self.dt = 1.0 / params.rate_hz
+        self._stiffness = np.asarray(params.stiffness_n_per_m, dtype=float)
+        self._inverse_damping = 1.0 / np.asarray(params.damping_n_s_per_m, dtype=float)
+        self._displacement = np.zeros(3)
+
+    @property
+    def displacement(self) -> np.ndarray:
+        """Current p_a [m], shape (3,) (a copy)."""
+        return self._displacement.copy()
+
+    @property
+    def time_constant_s(self) -> np.ndarray:
+        """D_d / K_d per axis [s], shape (3,)."""
+        return 1.0 / (self._inverse_damping * self._stiffness)
+
+    def reset(self, displacement: np.ndarray | None = None) -> None:
+        """Start a new trial with p_a = ``displacement`` (3,) [m] (default 0)."""
+        self._displacement = np.zeros(3) if displacement is None else np.array(displacement, dtype=float)
+        if self._displacement.shape != (3,):
+            raise AdmittanceError(f"displacement must have shape (3,), got {self._displacement.shape}")
+
+    def step(
+        self,
+        position: np.ndarray,
+        velocity: np.ndarray,
+        force_ergo: np.ndarray,
+        force_inter: np.ndarray,
+        tau: float,
+        progress: float,
+    ) -> AdmittanceStep:
+        """Advance one tick.
+
+        Args:
+            position: learned position p (3,) [m].
+            velocity: learned DMP velocity state z (3,) (``tau pdot = z``).
+            force_ergo: F_ergo (3,) [N], eq. 17.
+            force_inter: F_inter (3,) [N], the partner's force from the wrist F/T sensor.
+            tau: DMP time scale (> 0).
+            progress: elapsed fraction of the task (t / T, >= 0); the last
+                ``freeze_fraction`` of it is the no-adjustment window.
+        """
+        if not tau > 0:
+            raise AdmittanceError(f"tau must be positive, got {tau}")
+        if not progress >= 0:
+            raise AdmittanceError(f"progress must be >= 0, got {progress}")
+        params = self.params
+        frozen = progress >= 1.0 - params.freeze_fraction
+        if frozen:
+            force = np.zeros(3)
+        else:
+            force = np.asarray(force_ergo, dtype=float) + np.asarray(force_inter, dtype=float)
+            if force.shape != (3,):
+                raise AdmittanceError(f"forces must have shape (3,), got {force.shape}")
+        if frozen and params.freeze_mode == "hold":
+            rate = np.zeros(3)
+        else:
+            rate = self._inverse_damping * (force - self._stiffness * self._displacement)
+            self._displacement = self._displacement + rate * self.dt
+        position = np.asarray(position, dtype=float)
+        velocity = np.asarray(velocity, dtype=float)
+        if params.adjustment == "offset":
+            p_hat = position + self._displacement
+            z_hat = velocity + tau * rate
+        elif frozen and params.freeze_mode == "hold":
+            p_hat, z_hat = position.copy(), velocity.copy()
+        else:
+            p_hat = position + self._displacement * self.dt
+            z_hat = velocity + rate * (self.dt / tau)
+        return AdmittanceStep(
+            position=p_hat,
+            velocity=z_hat,
+            displacement=self._displacement.copy(),
+            displacement_rate=rate,
+            force=force,
+            frozen=frozen,
+        )

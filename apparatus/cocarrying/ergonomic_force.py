@@ -1,0 +1,97 @@
+"""Seed 001's ergonomic force (eq. 17): the robot's push towards the partner's best posture.
+
+::
+
+    F_ergo = 0                 if gamma_max <= gamma_thr               (ergonomic, supervised)
+           = K_e e             if gamma_max >  gamma_thr, ||e|| <= e_thr (not ergonomic, supervised)
+           = sgn(e) * F_c      if ||e|| > e_thr                        (not ergonomic, not supervised)
+
+``gamma_max`` is the ergonomic index of eq. 12 (dimensionless, in [0, 1]); ``e`` (3,) [m]
+is eq. 13's displacement from the partner's current to their most ergonomic wrist
+position; ``sgn(e) * F_c`` is taken per axis (``sgn(0) = 0``). Seed values (Section
+III-C): gamma_thr = 0.1, e_thr = 0.4 m, K_e = 100 I [N/m], F_c = 30 per axis [N].
+
+Reading of an ambiguity: the printed cases overlap when ``gamma_max <= gamma_thr`` and
+``||e|| > e_thr``. The text and Fig. 3 call the third region "not-ergonomic and
+not-supervised", so by default the first case wins (``overlap="zero"``: an ergonomic
+posture gets no force); ``overlap="saturate"`` makes the third case win instead.
+
+Note (not a deviation): the force jumps at ``||e|| = e_thr`` (``K_e e`` has norm 40 N there
+with the seed's values, the saturated force up to 30 sqrt(3) ~ 52 N), as printed.
+
+``e`` is used in whatever frame it is given (seed 001: the partner's sagittal body frame);
+the caller rotates the force into the robot's frame.
+"""
+
+from __future__ import annotations
+
+import math
+from enum import IntEnum
+from typing import Annotated, Literal
+
+import numpy as np
+from pydantic import Field
+
+from apparatus.errors import ApparatusError
+from apparatus.interface import Params
+
+Positive = Annotated[float, Field(gt=0)]
+NonNegative = Annotated[float, Field(ge=0)]
+
+
+class ErgonomicForceError(ApparatusError):
+    """Bad input to the ergonomic force."""
+
+
+class ErgonomicRegion(IntEnum):
+    """The three workspace areas of seed 001's Fig. 3."""
+
+    ERGONOMIC = 1
+    SUPERVISED = 2
+    UNSUPERVISED = 3
+
+
+class ErgonomicForceParams(Params):
+    """Thresholds and gains of eq. 17 (defaults: seed 001, Section III-C)."""
+
+    gamma_threshold: float = Field(0.1, ge=0, le=1, description="gamma_thr: ergonomic-index threshold [1]")
+    error_threshold_m: float = Field(0.4, gt=0, description="||e||_thr: supervision threshold on ||e|| [m]")
+    stiffness_n_per_m: tuple[Positive, Positive, Positive] = Field(
+        (100.0, 100.0, 100.0), description="diagonal of K_e [N/m]"
+    )
+    saturation_force_n: tuple[NonNegative, NonNegative, NonNegative] = Field(
+        (30.0, 30.0, 30.0), description="F_c per axis [N]"
+    )
+    overlap: Literal["zero", "saturate"] = Field(
+        "zero", description="which case wins when gamma_max <= gamma_thr and ||e|| > e_thr"
+    )
+
+
+def _checked_error(error: np.ndarray) -> np.ndarray:
+    error = np.asarray(error, dtype=float)
+    if error.shape != (3,):
+        raise ErgonomicForceError(f"e must have shape (3,), got {error.shape}")
+    return error
+
+
+def ergonomic_region(gamma_max: float, error: np.ndarray, params: ErgonomicForceParams) -> ErgonomicRegion:
+    """The region of eq. 17 that ``gamma_max`` [1] and ``error`` e (3,) [m] fall in."""
+    error = _checked_error(error)
+    if not math.isfinite(gamma_max):
+        raise ErgonomicForceError(f"gamma_max must be finite, got {gamma_max}")
+    far = float(np.sqrt(error @ error)) > params.error_threshold_m
+    ergonomic = gamma_max <= params.gamma_threshold
+    if ergonomic and not (far and params.overlap == "saturate"):
+        return ErgonomicRegion.ERGONOMIC
+    return ErgonomicRegion.UNSUPERVISED if far else ErgonomicRegion.SUPERVISED
+
+
+def ergonomic_force(gamma_max: float, error: np.ndarray, params: ErgonomicForceParams) -> np.ndarray:
+    """F_ergo of eq. 17 [N], shape (3,), in the frame of ``error`` e (3,) [m]."""
+    region = ergonomic_region(gamma_max, error, params)
+    if region is ErgonomicRegion.ERGONOMIC:
+        return np.zeros(3)
+    error = np.asarray(error, dtype=float)
+    if region is ErgonomicRegion.SUPERVISED:
+        return np.asarray(params.stiffness_n_per_m) * error
+    return np.sign(error) * np.asarray(params.saturation_force_n)

@@ -1,0 +1,257 @@
+"""Seed 001's whole-body velocity controller (eqs. 14-16), two small dense QPs per tick.
+
+The nine joint velocities ``qdot`` (layout of :mod:`apparatus.cocarrying.robot_model`:
+base x, y [m/s], yaw [rad/s], six arm joints [rad/s]) come from a two-level hierarchy.
+
+Primary task (eq. 15), a QP in ``qdot`` (9,)::
+
+    min  1/2 || xdot_d + K (x_d - x) - J qdot ||^2_W1  +  1/2 || k qdot ||^2_W2
+    s.t. lower <= qdot <= upper
+
+with the seed's K = 0.01 diag(10, 10, 10, 1, 1, 1) [1/s], W1 = 500 diag(2, 2, 2, 1, 1, 1),
+W2 = diag(10, 10, 10, 0.5 x 6), k = 1. ``x_d - x`` is the position error [m] and the
+rotation vector of ``R_d R^T`` [rad], both in the world frame, as are the rows of J (6, 9).
+The bounds are the joint velocity limits intersected with the joint position limits
+turned into velocity bounds over one tick: ``g (q_min - q)/dt <= qdot <= g (q_max - q)/dt``
+with ``g = position_limit_gain``. The paper gives no g; with g = 1 a joint may reach its
+limit in one tick at full speed and the simulated servo then overshoots it by ~2 mrad, so
+the default is 0.2 (overshoot ~7e-5 rad, the servo's tracking error; any g <= 1 keeps
+kinematically integrated positions inside the limits exactly).
+
+Secondary task (eq. 16), posture: ``L2 = 1/2 ||q_def - q||^2_W3`` with ``q_def = [q_pel,
+q0]`` (base pose from the demonstrated pelvis, default arm configuration). Its negative
+gradient gives the secondary velocity ``qdot_2 = W3 (qdot_def + k_p (q_def - q))`` (the
+yaw error wrapped to (-pi, pi]; ``qdot_def`` an optional feed-forward of a moving
+``q_def``; ``k_p = posture_gain_per_s``).
+
+Deviation from the paper (eq. 14), stated on purpose: because eq. 15 contains the damping
+term ``||k qdot||_W2``, the primary QP is strictly convex; its solution is unique and
+leaves no null space for a lexicographic second level. Eq. 14 instead adds the secondary
+velocity through the null space of the task Jacobian: ``qdot = qdot_1 + J_N qdot_2`` with
+``J_N = I - J^+ J``, which keeps the task-space velocity ``J qdot`` equal to the primary
+solution's ``J qdot_1``. This module solves that with the limits honoured::
+
+    min  1/2 || qdot - (qdot_1 + qdot_2) ||^2
+    s.t. J qdot = J qdot_1,  lower <= qdot <= upper
+
+whose solution is exactly ``qdot_1 + (I - J^+ J) qdot_2`` when no bound is active, and the
+nearest bounded velocity with the same task-space velocity otherwise (``qdot_1`` is always
+feasible). If that QP fails (e.g. a rank-deficient J makes the equalities degenerate) the
+primary solution is returned and :attr:`WholeBodyCommand.secondary_ok` is False.
+
+Base posture weight: W3 = I (the seed's value) pulls the base towards the demonstrated
+pelvis trajectory. Because it acts only in the null space it cannot disturb the
+end-effector, but base and arm posture goals compete for the same redundancy; set the
+first three ``posture_weight`` entries to 0 if the base reference fights the arm's
+default configuration (the base then moves only as the primary task needs).
+
+Both QPs are solved with DAQP (dual active set, dense), cold-started every tick so that
+the controller is a pure function of its inputs.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Annotated, NamedTuple
+
+import daqp
+import mujoco
+import numpy as np
+from pydantic import Field
+
+from apparatus.errors import ApparatusError
+from apparatus.interface import Params
+
+N_DOF = 9
+YAW_DOF = 2
+#: DAQP primal feasibility tolerance: bounds and equalities hold to about this [rad/s].
+PRIMAL_TOLERANCE = 1e-11
+
+NonNegative = Annotated[float, Field(ge=0)]
+Positive = Annotated[float, Field(gt=0)]
+
+
+class WholeBodyError(ApparatusError):
+    """Bad whole-body controller input or a primary QP that could not be solved."""
+
+
+class WholeBodyParams(Params):
+    """Gains and weights of eqs. 15-16 (defaults: seed 001, Section III-C)."""
+
+    rate_hz: float = Field(500.0, gt=0, le=10_000, description="control rate 1/dt [Hz]")
+    task_gain_per_s: tuple[NonNegative, NonNegative, NonNegative, NonNegative, NonNegative, NonNegative] = Field(
+        (0.1, 0.1, 0.1, 0.01, 0.01, 0.01),
+        description="diagonal of K [1/s], position then orientation: 0.01 * (10, 10, 10, 1, 1, 1)",
+    )
+    task_weight: tuple[Positive, Positive, Positive, Positive, Positive, Positive] = Field(
+        (1000.0, 1000.0, 1000.0, 500.0, 500.0, 500.0), description="diagonal of W1: 500 * (2, 2, 2, 1, 1, 1)"
+    )
+    damping_weight: tuple[Positive, Positive, Positive, Positive, Positive, Positive, Positive, Positive, Positive] = Field(
+        (10.0, 10.0, 10.0, 0.5, 0.5, 0.5, 0.5, 0.5, 0.5), description="diagonal of W2 (base x, y, yaw, arm 1-6)"
+    )
+    damping_factor: float = Field(1.0, gt=0, description="k, the damping factor of eq. 15")
+    posture_weight: tuple[
+        NonNegative, NonNegative, NonNegative, NonNegative, NonNegative, NonNegative, NonNegative, NonNegative, NonNegative
+    ] = Field((1.0,) * 9, description="diagonal of W3 (base x, y, yaw, arm 1-6); the seed uses I")
+    posture_gain_per_s: float = Field(1.0, ge=0, description="k_p: gain on the negative gradient of eq. 16 [1/s]")
+    position_limit_gain: float = Field(
+        0.2, gt=0, le=1, description="fraction of the distance to a position limit allowed in one tick (not in the paper)"
+    )
+
+
+class WholeBodyCommand(NamedTuple):
+    """One tick's result. Shapes: (9,) joint-space, (6,) task-space [m, rad, per s]."""
+
+    qdot: np.ndarray
+    qdot_primary: np.ndarray
+    qdot_posture: np.ndarray
+    task_velocity: np.ndarray
+    task_error: np.ndarray
+    lower: np.ndarray
+    upper: np.ndarray
+    secondary_ok: bool
+
+
+def pose_error(position: np.ndarray, quat: np.ndarray, target_position: np.ndarray, target_quat: np.ndarray) -> np.ndarray:
+    """``x_d - x`` of eq. 15, shape (6,): position error [m], then the world-frame rotation vector of ``R_d R^T`` [rad].
+
+    Quaternions are unit w-x-y-z (4,); the shorter rotation is taken.
+    """
+    error = np.empty(6)
+    error[:3] = target_position - position
+    inverse = np.empty(4)
+    mujoco.mju_negQuat(inverse, quat)
+    relative = np.empty(4)
+    mujoco.mju_mulQuat(relative, target_quat, inverse)
+    mujoco.mju_quat2Vel(error[3:], relative, 1.0)
+    return error
+
+
+def _diagonal(values: tuple[float, ...]) -> np.ndarray:
+    return np.asarray(values, dtype=float)
+
+
+class WholeBodyController:
+    """Eqs. 14-16 for the 9-DoF mobile manipulator.
+
+    Args:
+        params: gains and weights.
+        q_lower, q_upper: joint position limits [m, rad], shape (9,) (``+-inf`` allowed).
+        qdot_limit: joint velocity limits [m/s, rad/s], shape (9,), positive and finite.
+    """
+
+    def __init__(self, params: WholeBodyParams, q_lower: np.ndarray, q_upper: np.ndarray, qdot_limit: np.ndarray) -> None:
+        q_lower, q_upper, qdot_limit = (np.array(a, dtype=float) for a in (q_lower, q_upper, qdot_limit))
+        for name, array in (("q_lower", q_lower), ("q_upper", q_upper), ("qdot_limit", qdot_limit)):
+            if array.shape != (N_DOF,):
+                raise WholeBodyError(f"{name} must have shape (9,), got {array.shape}")
+        if np.any(q_lower >= q_upper):
+            raise WholeBodyError(f"q_lower must be below q_upper, got {q_lower.tolist()} and {q_upper.tolist()}")
+        if not np.all(np.isfinite(qdot_limit)) or np.any(qdot_limit <= 0):
+            raise WholeBodyError(f"qdot_limit must be positive and finite, got {qdot_limit.tolist()}")
+        self.params = params
+        self.dt = 1.0 / params.rate_hz
+        self.q_lower, self.q_upper, self.qdot_limit = q_lower, q_upper, qdot_limit
+        self._k = _diagonal(params.task_gain_per_s)
+        self._w1 = _diagonal(params.task_weight)
+        self._damping = params.damping_factor**2 * _diagonal(params.damping_weight)
+        self._w3 = _diagonal(params.posture_weight)
+        self._scale = params.position_limit_gain / self.dt
+        self._identity = np.eye(N_DOF)
+        self._no_rows = np.zeros((0, N_DOF))
+        self._cold = np.zeros(N_DOF, dtype=np.int32)
+        self._cold_eq = np.concatenate([np.zeros(N_DOF, dtype=np.int32), np.full(6, 5, dtype=np.int32)])
+        self._primary = daqp.Model()
+        self._secondary = daqp.Model()
+        self._settings = {"primal_tol": PRIMAL_TOLERANCE}
+        self._ready = False
+
+    def velocity_bounds(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Lower and upper joint-velocity bounds at ``q`` (9,): velocity limits and position limits over one tick."""
+        lower = np.maximum(-self.qdot_limit, (self.q_lower - q) * self._scale)
+        upper = np.minimum(self.qdot_limit, (self.q_upper - q) * self._scale)
+        # Beyond a limit (a servo overshoot) the bounds demand motion back; where that would
+        # need more than the velocity limit, they become "full speed back".
+        np.maximum(upper, lower, out=upper)
+        np.minimum(lower, upper, out=lower)
+        return lower, upper
+
+    def solve(
+        self,
+        q: np.ndarray,
+        jacobian: np.ndarray,
+        position: np.ndarray,
+        quat: np.ndarray,
+        target_position: np.ndarray,
+        target_quat: np.ndarray,
+        target_velocity: np.ndarray,
+        q_default: np.ndarray,
+        q_default_velocity: np.ndarray | None = None,
+    ) -> WholeBodyCommand:
+        """Joint velocities for one tick.
+
+        Args:
+            q: joint positions [m, rad], shape (9,).
+            jacobian: whole-body Jacobian of the end effector, (6, 9), world frame.
+            position, quat: end-effector position [m] (3,) and unit quaternion w-x-y-z (4,).
+            target_position, target_quat: desired pose x_d, same conventions.
+            target_velocity: desired twist xdot_d (6,): linear [m/s] then angular [rad/s], world frame.
+            q_default: q_def of eq. 16 (9,): [q_pel (base x, y, yaw), q0 (arm)].
+            q_default_velocity: time derivative of q_def (9,), or None for zero.
+        """
+        if jacobian.shape != (6, N_DOF) or q.shape != (N_DOF,) or q_default.shape != (N_DOF,):
+            raise WholeBodyError(
+                f"expected q (9,), jacobian (6, 9), q_default (9,); got {q.shape}, {jacobian.shape}, {q_default.shape}"
+            )
+        error = pose_error(position, quat, target_position, target_quat)
+        task_velocity = target_velocity + self._k * error
+        lower, upper = self.velocity_bounds(q)
+
+        weighted = jacobian.T * self._w1  # (9, 6): J^T W1
+        hessian = weighted @ jacobian
+        hessian.flat[:: N_DOF + 1] += self._damping
+        gradient = -(weighted @ task_velocity)
+        if self._ready:
+            self._primary.update(H=hessian, f=gradient, bupper=upper, blower=lower, sense=self._cold)
+        else:
+            self._primary.setup(hessian, gradient, self._no_rows, upper, lower, self._cold)
+            self._primary.settings = self._settings
+        qdot_primary, _, flag, _ = self._primary.solve()
+        if flag < 1:
+            raise WholeBodyError(f"primary QP failed with DAQP exit flag {flag}")
+        # Exactly inside the bounds, so that qdot_1 is a feasible point of the second level.
+        qdot_primary = np.clip(qdot_primary, lower, upper)
+
+        posture_error = q_default - q
+        posture_error[YAW_DOF] = math.remainder(posture_error[YAW_DOF], 2.0 * math.pi)
+        qdot_posture = self.params.posture_gain_per_s * posture_error
+        if q_default_velocity is not None:
+            qdot_posture += q_default_velocity
+        qdot_posture *= self._w3
+
+        task_motion = jacobian @ qdot_primary
+        bupper = np.concatenate([upper, task_motion])
+        blower = np.concatenate([lower, task_motion])
+        reference = -(qdot_primary + qdot_posture)
+        if self._ready:
+            self._secondary.update(H=self._identity, f=reference, A=jacobian, bupper=bupper, blower=blower, sense=self._cold_eq)
+        else:
+            self._secondary.setup(self._identity, reference, jacobian, bupper, blower, self._cold_eq)
+            self._secondary.settings = self._settings
+            self._ready = True
+        qdot, _, flag, _ = self._secondary.solve()
+        # Not clipped: clipping would break J qdot = J qdot_1; the tight primal
+        # tolerance keeps bound violations at round-off level instead.
+        secondary_ok = flag >= 1
+        if not secondary_ok:
+            qdot = qdot_primary.copy()
+        return WholeBodyCommand(
+            qdot=qdot,
+            qdot_primary=qdot_primary,
+            qdot_posture=qdot_posture,
+            task_velocity=task_velocity,
+            task_error=error,
+            lower=lower,
+            upper=upper,
+            secondary_ok=secondary_ok,
+        )
