@@ -1,0 +1,333 @@
+"""Rethink Robotics Sawyer on its pedestal, holding seed 000's 5.5 x 17 cm breadboard.
+
+The arm is built with :class:`mujoco.MjSpec` from the public kinematics of Rethink
+Robotics' ``sawyer_description`` (``urdf/sawyer_base.urdf.xacro``): joint origins, axes,
+position limits, velocity limits and link inertias, as tabulated in :data:`SAWYER_JOINTS`
+(also in ``/work/shared/FACTS.md``). Nothing is downloaded; links are drawn as capsules
+and the gripper and board as boxes so offscreen rendering stays cheap. Every geom is
+visual only (``contype = conaffinity = 0``): the station moves the robot kinematically.
+
+World frame (shared with :mod:`apparatus.ergonomics.skeleton`): ``+z`` up from the
+floor, ``+x`` the direction the worker faces, ``+y`` the worker's left. The robot stands
+at ``+x`` facing ``-x`` (toward the worker); by default its pedestal is at
+``x = base_x_m = 0.65 m`` and the board's nominal centre is above the world origin
+(see :mod:`apparatus.gola.board_ik`).
+
+Board frame (sites ``board_centre`` and ``board_face``): ``x`` points from the board's
+worker-side edge toward the robot (across the 5.5 cm width), ``y`` along the 17 cm length
+(the worker's left), ``z`` the normal of the face the wires go into. With every joint
+angle such that the board is level and faces up, the board frame is parallel to the world.
+
+Names: robot bodies and joints start with ``sawyer_`` (``sawyer_right_j0`` ...
+``sawyer_right_j6``, ``sawyer_right_hand``), the board's with ``board``, so the robot
+can be added to a scene that also holds a human model.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import mujoco
+import numpy as np
+from pydantic import Field
+from scipy.spatial.transform import Rotation
+
+from apparatus.errors import ApparatusError
+from apparatus.interface import Params
+
+
+class SawyerError(ApparatusError):
+    """Bad robot parameters or joint vectors."""
+
+
+@dataclass(frozen=True)
+class SawyerJoint:
+    """One revolute joint of the arm and the link it moves (``sawyer_description`` values).
+
+    Attributes:
+        name: URDF joint name (``right_j0`` ... ``right_j6``).
+        origin_xyz_m: joint origin in the parent link frame [m] (3,).
+        origin_rpy_rad: URDF fixed-axis roll-pitch-yaw of the joint frame [rad] (3,).
+        lower_rad, upper_rad: position limits [rad].
+        velocity_rad_s: velocity limit [rad/s].
+        link_mass_kg: mass of the child link [kg].
+        link_com_m: centre of mass of the child link in its frame [m] (3,).
+        link_inertia: ``(ixx, iyy, izz, ixy, ixz, iyz)`` about the centre of mass [kg m^2].
+    """
+
+    name: str
+    origin_xyz_m: tuple[float, float, float]
+    origin_rpy_rad: tuple[float, float, float]
+    lower_rad: float
+    upper_rad: float
+    velocity_rad_s: float
+    link_mass_kg: float
+    link_com_m: tuple[float, float, float]
+    link_inertia: tuple[float, float, float, float, float, float]
+
+
+_HALF_PI = 1.57079632679
+
+SAWYER_JOINTS: tuple[SawyerJoint, ...] = (
+    # Source: RethinkRobotics/sawyer_robot, sawyer_description/urdf/sawyer_base.urdf.xacro.
+    SawyerJoint("right_j0", (0.0, 0.0, 0.08), (0.0, 0.0, 0.0), -3.0503, 3.0503, 1.74,
+                5.3213, (0.024366, 0.010969, 0.14363), (0.053314, 0.057902, 0.023659, 0.0047093, 0.011734, 0.0080179)),
+    SawyerJoint("right_j1", (0.081, 0.05, 0.237), (-_HALF_PI, _HALF_PI, 0.0), -3.8095, 2.2736, 1.328,
+                4.505, (-0.0030849, -0.026811, 0.092521), (0.022398, 0.014613, 0.017295, -0.00023986, -0.00029362, -0.0060875)),
+    SawyerJoint("right_j2", (0.0, -0.14, 0.1425), (_HALF_PI, 0.0, 0.0), -3.0426, 3.0426, 1.957,
+                1.745, (-0.00016044, -0.014967, 0.13582), (0.025506, 0.0253, 0.0034179, 4.4101e-06, 1.4955e-05, -0.0033204)),
+    SawyerJoint("right_j3", (0.0, -0.042, 0.26), (-_HALF_PI, 0.0, 0.0), -3.0439, 3.0439, 1.957,
+                2.5097, (-0.0048135, -0.0281, -0.084154), (0.01016, 0.0065685, 0.0069078, -9.7452e-06, 0.00026624, 0.0030316)),
+    SawyerJoint("right_j4", (0.0, -0.125, -0.1265), (_HALF_PI, 0.0, 0.0), -2.9761, 2.9761, 3.485,
+                1.1136, (-0.0018844, 0.0069001, 0.1341), (0.013557, 0.013555, 0.0013658, 1.8109e-05, 0.00013523, 0.0010561)),
+    SawyerJoint("right_j5", (0.0, 0.031, 0.275), (-_HALF_PI, 0.0, 0.0), -2.9761, 2.9761, 3.485,
+                1.5625, (0.0061133, -0.023697, 0.076416), (0.0047328, 0.0029676, 0.0031762, 0.00011526, 4.6269e-05, -0.0011557)),
+    SawyerJoint("right_j6", (0.0, -0.11, 0.1053), (-_HALF_PI, -0.17453, 3.1416), -4.7124, 4.7124, 4.545,
+                0.3292, (-8.0726e-06, 0.0085838, -0.0049566), (0.00031105, 0.00021549, 0.00035976, 1.4771e-06, -3.7074e-07, -8.4533e-06)),
+)
+"""The seven arm joints, base to wrist (all rotate about their frame's ``z`` axis)."""
+
+HAND_ORIGIN_XYZ_M = (0.0, 0.0, 0.0245)
+"""Origin of ``right_hand`` (the tool flange) in ``right_l6`` [m]."""
+HAND_ORIGIN_RPY_RAD = (0.0, 0.0, 1.570796)
+"""Orientation of ``right_hand`` in ``right_l6`` (URDF roll-pitch-yaw) [rad]."""
+ARM_BASE_MASS_KG = 2.0687
+"""Mass of ``right_arm_base_link`` [kg]."""
+
+NEUTRAL_Q_RAD: tuple[float, ...] = (0.0, -1.18, 0.0, 2.18, 0.0, 0.57, 3.3161)
+"""Intera SDK's "neutral" arm pose [rad]: elbow up, hand in front of the robot."""
+
+N_ARM_JOINTS = len(SAWYER_JOINTS)
+_LINK_RADII_M = (0.065, 0.06, 0.05, 0.05, 0.04, 0.04, 0.035)
+
+
+class SawyerParams(Params):
+    """Placement of the robot in the world and the geometry of the gripper and board."""
+
+    base_x_m: float = Field(0.65, ge=0.2, le=3.0, description="world x of the arm base (pedestal axis) [m]; the worker faces +x")
+    base_y_m: float = Field(0.0, ge=-2.0, le=2.0, description="world y of the arm base [m]")
+    base_yaw_deg: float = Field(180.0, ge=-180.0, le=180.0, description="yaw of the arm base about world z [deg]; 180 makes j0 = 0 point the arm at -x, toward the worker")
+    pedestal_height_m: float = Field(0.915, ge=0.3, le=1.5, description="height of the arm base above the floor [m]; 0.915 from the URDF's pedestal mesh offset")
+    gripper_length_m: float = Field(0.12, gt=0.02, le=0.3, description="tool flange to the jaws' tips along the approach axis [m] (Schunk EGP-C 40 with 3D-printed jaws)")
+    board_length_m: float = Field(0.17, gt=0.0, le=0.5, description="breadboard length, along the board's y axis [m] (seed 000: 17 cm)")
+    board_width_m: float = Field(0.055, gt=0.0, le=0.3, description="breadboard width, along the board's x axis [m] (seed 000: 5.5 cm)")
+    board_thickness_m: float = Field(0.0085, gt=0.0, le=0.05, description="breadboard thickness [m]")
+    board_grip_depth_m: float = Field(0.01, ge=0.0, le=0.05, description="how far the board's edge sits inside the jaws [m]")
+
+
+def board_offset_m(params: SawyerParams) -> float:
+    """Distance from the tool flange to the board centre along the approach axis [m]."""
+    return params.gripper_length_m - params.board_grip_depth_m + 0.5 * params.board_width_m
+
+
+def _quat_from_rpy(rpy: tuple[float, float, float]) -> np.ndarray:
+    """URDF roll-pitch-yaw (fixed axes x, y, z) as a MuJoCo w-x-y-z quaternion (4,)."""
+    return Rotation.from_euler("xyz", rpy).as_quat(scalar_first=True)
+
+
+def _visual(geom: mujoco.MjsGeom, rgba: tuple[float, float, float, float]) -> None:
+    geom.contype = 0
+    geom.conaffinity = 0
+    geom.rgba = rgba
+
+
+def _capsule(body: mujoco.MjsBody, start: np.ndarray, end: np.ndarray, radius: float, rgba) -> None:
+    if np.linalg.norm(np.asarray(end) - np.asarray(start)) < 1e-9:
+        geom = body.add_geom(type=mujoco.mjtGeom.mjGEOM_SPHERE, size=[radius, 0, 0], pos=list(start))
+    else:
+        geom = body.add_geom(type=mujoco.mjtGeom.mjGEOM_CAPSULE, size=[radius, 0, 0], fromto=[*start, *end])
+    _visual(geom, rgba)
+
+
+_RED = (0.55, 0.1, 0.1, 1.0)
+_GREY = (0.25, 0.25, 0.27, 1.0)
+_BOARD = (0.93, 0.93, 0.9, 1.0)
+
+
+def build_sawyer_spec(params: SawyerParams = SawyerParams(), spec: mujoco.MjSpec | None = None) -> mujoco.MjSpec:
+    """Add the pedestal, the 7-DoF arm, the gripper and the board to ``spec``.
+
+    Args:
+        params: placement and geometry.
+        spec: the scene to add to (e.g. one that already holds a floor and a worker);
+            a new empty spec when None.
+
+    Returns:
+        The spec (the same object when one was given). Joints ``sawyer_right_j0`` ...
+        ``sawyer_right_j6`` are hinges with the URDF limits; sites ``board_centre``
+        (centre of the board's volume) and ``board_face`` (centre of its top face).
+    """
+    spec = mujoco.MjSpec() if spec is None else spec
+    world = spec.worldbody
+    base_pos = np.array([params.base_x_m, params.base_y_m, params.pedestal_height_m])
+    base_quat = Rotation.from_euler("z", params.base_yaw_deg, degrees=True).as_quat(scalar_first=True)
+
+    pedestal = world.add_body(name="sawyer_pedestal", pos=[params.base_x_m, params.base_y_m, 0.0], quat=base_quat)
+    column = pedestal.add_geom(type=mujoco.mjtGeom.mjGEOM_CYLINDER, size=[0.09, 0.5 * params.pedestal_height_m, 0],
+                               pos=[0, 0, 0.5 * params.pedestal_height_m])
+    _visual(column, _GREY)
+    # The URDF's pedestal_feet collision box, used here as the visual footprint.
+    feet = pedestal.add_geom(type=mujoco.mjtGeom.mjGEOM_BOX, size=[0.385, 0.35, 0.03], pos=[-0.1225, 0, 0.03])
+    _visual(feet, _GREY)
+
+    parent = world.add_body(name="sawyer_right_arm_base_link", pos=list(base_pos), quat=base_quat)
+    parent.mass = ARM_BASE_MASS_KG
+    parent.ipos = [-0.0006241, -2.8025e-05, 0.065404]
+    parent.inertia = [0.0067599, 0.0067877, 0.0074031]
+    _capsule(parent, np.zeros(3), np.array(SAWYER_JOINTS[0].origin_xyz_m), 0.075, _GREY)
+
+    # MjSpec reads joint ranges in the unit its compiler is set to (degrees by default).
+    to_range_unit = math.degrees if spec.compiler.degree else float
+    for i, joint in enumerate(SAWYER_JOINTS):
+        link = parent.add_body(name=f"sawyer_right_l{i}", pos=list(joint.origin_xyz_m), quat=list(_quat_from_rpy(joint.origin_rpy_rad)))
+        link.mass = joint.link_mass_kg
+        link.ipos = list(joint.link_com_m)
+        link.fullinertia = list(joint.link_inertia)
+        link.add_joint(name=f"sawyer_{joint.name}", type=mujoco.mjtJoint.mjJNT_HINGE, axis=[0, 0, 1],
+                       range=[to_range_unit(joint.lower_rad), to_range_unit(joint.upper_rad)], limited=mujoco.mjtLimited.mjLIMITED_TRUE)
+        nxt = SAWYER_JOINTS[i + 1].origin_xyz_m if i + 1 < N_ARM_JOINTS else HAND_ORIGIN_XYZ_M
+        _capsule(link, np.zeros(3), np.array(nxt), _LINK_RADII_M[i], _RED)
+        parent = link
+
+    hand = parent.add_body(name="sawyer_right_hand", pos=list(HAND_ORIGIN_XYZ_M), quat=list(_quat_from_rpy(HAND_ORIGIN_RPY_RAD)))
+    hand.add_site(name="sawyer_right_hand", size=[0.005, 0, 0])
+
+    # Gripper housing along the approach axis (hand z), then two jaws clamping the board's
+    # robot-side edge through its thickness (the board's z is the hand's x).
+    housing_len = 0.6 * params.gripper_length_m
+    housing = hand.add_geom(type=mujoco.mjtGeom.mjGEOM_BOX, size=[0.025, 0.035, 0.5 * housing_len], pos=[0, 0, 0.5 * housing_len])
+    _visual(housing, _GREY)
+    jaw_len = params.gripper_length_m - housing_len
+    for side in (-1.0, 1.0):
+        jaw = hand.add_geom(type=mujoco.mjtGeom.mjGEOM_BOX, size=[0.004, 0.02, 0.5 * jaw_len],
+                            pos=[side * (0.5 * params.board_thickness_m + 0.004), 0, housing_len + 0.5 * jaw_len])
+        _visual(jaw, _GREY)
+
+    # Board frame in the hand frame: x_board = -z_hand, y_board = y_hand, z_board = x_hand,
+    # a +90 deg rotation about the hand's y axis.
+    board_quat = Rotation.from_euler("y", 90.0, degrees=True).as_quat(scalar_first=True)
+    board = hand.add_body(name="board", pos=[0, 0, board_offset_m(params)], quat=list(board_quat))
+    slab = board.add_geom(name="board", type=mujoco.mjtGeom.mjGEOM_BOX,
+                          size=[0.5 * params.board_width_m, 0.5 * params.board_length_m, 0.5 * params.board_thickness_m])
+    _visual(slab, _BOARD)
+    slab.mass = 0.05
+    board.add_site(name="board_centre", size=[0.004, 0, 0])
+    board.add_site(name="board_face", pos=[0, 0, 0.5 * params.board_thickness_m], size=[0.004, 0, 0])
+    return spec
+
+
+def arm_joint_names() -> tuple[str, ...]:
+    """MuJoCo names of the seven arm joints, base to wrist."""
+    return tuple(f"sawyer_{j.name}" for j in SAWYER_JOINTS)
+
+
+def arm_qpos_addresses(model: mujoco.MjModel) -> np.ndarray:
+    """``qpos`` indices of the seven arm joints in ``model`` (7,) int.
+
+    Works on any model the robot was added to with :func:`build_sawyer_spec`.
+
+    Raises:
+        SawyerError: when a joint is missing.
+    """
+    addresses = []
+    for name in arm_joint_names():
+        jid = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_JOINT, name)
+        if jid < 0:
+            raise SawyerError(f"joint '{name}' does not exist in the model; build it with build_sawyer_spec")
+        addresses.append(int(model.jnt_qposadr[jid]))
+    return np.array(addresses, dtype=int)
+
+
+LOWER_RAD = np.array([j.lower_rad for j in SAWYER_JOINTS])
+"""Lower position limits (7,) [rad]."""
+UPPER_RAD = np.array([j.upper_rad for j in SAWYER_JOINTS])
+"""Upper position limits (7,) [rad]."""
+VELOCITY_RAD_S = np.array([j.velocity_rad_s for j in SAWYER_JOINTS])
+"""Velocity limits (7,) [rad/s]."""
+
+
+def check_arm_q(q: np.ndarray, what: str = "q") -> np.ndarray:
+    """Return ``q`` as a (7,) float array within the joint limits.
+
+    Raises:
+        SawyerError: on a wrong shape, a non-finite value or a value outside a limit.
+    """
+    arr = np.asarray(q, dtype=float)
+    if arr.shape != (N_ARM_JOINTS,):
+        raise SawyerError(f"{what}: expected shape ({N_ARM_JOINTS},), got {arr.shape}")
+    if not np.all(np.isfinite(arr)):
+        raise SawyerError(f"{what}: non-finite joint angle in {arr.tolist()}")
+    outside = np.flatnonzero((arr < LOWER_RAD - 1e-9) | (arr > UPPER_RAD + 1e-9))
+    if outside.size:
+        i = int(outside[0])
+        raise SawyerError(f"{what}[{i}] = {arr[i]:.4f} rad is outside {SAWYER_JOINTS[i].name}'s limits [{LOWER_RAD[i]}, {UPPER_RAD[i]}]")
+    return arr
+
+
+def move_duration_s(q_from: np.ndarray, q_to: np.ndarray) -> float:
+    """Shortest time for a synchronous joint move from ``q_from`` to ``q_to`` at the velocity limits [s].
+
+    Args:
+        q_from, q_to: (7,) joint angles [rad].
+    """
+    delta = np.abs(np.asarray(q_to, dtype=float) - np.asarray(q_from, dtype=float))
+    return float(np.max(delta / VELOCITY_RAD_S))
+
+
+class Sawyer:
+    """A compiled robot-only model: set joint angles, read the board pose.
+
+    Attributes:
+        params: the parameters it was built from.
+        model, data: MuJoCo model and data (``nq = 7``).
+    """
+
+    def __init__(self, params: SawyerParams = SawyerParams()) -> None:
+        self.params = params
+        self.model = build_sawyer_spec(params).compile()
+        self.data = mujoco.MjData(self.model)
+        self._qadr = arm_qpos_addresses(self.model)
+        self._board_site = mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_SITE, "board_centre")
+        self.set_q(np.array(NEUTRAL_Q_RAD))
+
+    @property
+    def q(self) -> np.ndarray:
+        """Current joint angles (7,) [rad] (a copy)."""
+        return self.data.qpos[self._qadr].copy()
+
+    def set_q(self, q: np.ndarray) -> None:
+        """Set the joint angles (7,) [rad] and update the kinematics.
+
+        Raises:
+            SawyerError: when ``q`` is malformed or outside the joint limits.
+        """
+        self.data.qpos[self._qadr] = check_arm_q(q)
+        mujoco.mj_kinematics(self.model, self.data)
+
+    def board_pose(self) -> tuple[np.ndarray, np.ndarray]:
+        """World pose of the ``board_centre`` site: position (3,) [m] and rotation matrix (3, 3)."""
+        pos = self.data.site_xpos[self._board_site].copy()
+        rot = self.data.site_xmat[self._board_site].reshape(3, 3).copy()
+        return pos, rot
+
+    def site_position(self, name: str) -> np.ndarray:
+        """World position (3,) [m] of a named site (e.g. ``board_face``).
+
+        Raises:
+            SawyerError: naming the site and the available ones.
+        """
+        sid = mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_SITE, name)
+        if sid < 0:
+            names = [self.model.site(i).name for i in range(self.model.nsite)]
+            raise SawyerError(f"site '{name}' does not exist in the robot model. Available sites: {names}")
+        return self.data.site_xpos[sid].copy()
+
+    def shoulder_height_m(self) -> float:
+        """Height of joint j1's origin above the floor at the current pose [m]."""
+        return float(self.data.xpos[mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_BODY, "sawyer_right_l1")][2])
+
+
+def reach_m() -> float:
+    """Sum of the link offsets from j1 to the flange [m]: an upper bound on the reach from the shoulder."""
+    return float(sum(math.dist((0, 0, 0), j.origin_xyz_m) for j in SAWYER_JOINTS[2:]) + HAND_ORIGIN_XYZ_M[2])
