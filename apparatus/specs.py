@@ -6,7 +6,8 @@ This module only lists parameter models (pure Pydantic); which concrete apparatu
 
 from __future__ import annotations
 
+from apparatus.gola.station_spec import GolaSimSpec
 from apparatus.scripted import ScriptedSpec
 
-APPARATUS_SPECS = (ScriptedSpec,)
+APPARATUS_SPECS = (ScriptedSpec, GolaSimSpec)
 """Parameter models, one per ``kind``; the protocol's ``apparatus`` field is their union."""

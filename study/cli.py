@@ -7,6 +7,7 @@ line on stderr and a non-zero exit status; no tracebacks for user mistakes.
 
 from __future__ import annotations
 
+import os
 import sys
 from collections.abc import Callable
 from pathlib import Path
@@ -20,6 +21,9 @@ from rich.table import Table
 from apparatus.errors import ApparatusError
 from apparatus.interface import Apparatus, ApparatusSpec
 from study.errors import ProtocolError, StudyError
+
+# MuJoCo picks its offscreen GL backend when first imported; EGL renders on the CPU here.
+os.environ.setdefault("MUJOCO_GL", "egl")
 
 app = typer.Typer(add_completion=False, no_args_is_help=True, help="Run human-robot-collaboration ergonomics studies from protocol files.")
 err = Console(stderr=True, highlight=False)
@@ -36,7 +40,13 @@ def _scripted(spec: ApparatusSpec) -> Apparatus:
     return ScriptedApparatus(spec)  # type: ignore[arg-type]
 
 
-BUILDERS: dict[str, Callable[[ApparatusSpec], Apparatus]] = {"scripted": _scripted}
+def _gola_sim(spec: ApparatusSpec) -> Apparatus:
+    from apparatus.gola.station import GolaStation
+
+    return GolaStation(spec)  # type: ignore[arg-type]
+
+
+BUILDERS: dict[str, Callable[[ApparatusSpec], Apparatus]] = {"scripted": _scripted, "gola_sim": _gola_sim}
 """apparatus kind -> constructor. Kinds whose parameters validate but have no entry here
 are not built yet: ``run`` refuses them in one line rather than faking data."""
 

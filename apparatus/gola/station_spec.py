@@ -1,0 +1,52 @@
+"""Parameters of the simulated GOLA-HRC station (the protocol's ``apparatus: {kind: gola_sim}``).
+
+Pure parameter models, composed from the parameter models of the station's parts; the
+station itself is :class:`apparatus.gola.station.GolaStation`.
+"""
+
+from __future__ import annotations
+
+from typing import ClassVar, Literal
+
+from pydantic import Field
+
+from apparatus.ergonomics.cap import CapConfig
+from apparatus.gola.board_ik import BoardIKParams, BoardWorkspace
+from apparatus.gola.learner import GolaParams
+from apparatus.gola.sawyer import SawyerParams
+from apparatus.gola.worker import WorkerPopulationParams, WorkerTaskParams
+from apparatus.interface import ApparatusSpec, ConditionSettings
+from apparatus.perception.camera import CameraParams
+from apparatus.perception.detector_noise import DetectorNoiseParams
+
+
+class GolaConditionSettings(ConditionSettings):
+    """Where the board goes in a condition."""
+
+    placement: Literal["learnt", "fixed", "elbow_height", "worker_selected"]
+    height_m: float = Field(1.055, ge=0.3, le=2.2, description="board height for 'fixed' [m] (seed 000: 1.055 m, the 50th-percentile elbow height)")
+    pitch_deg: float = Field(0.0, ge=-90.0, le=90.0, description="board pitch for 'fixed' and 'elbow_height' [deg] (seed 000: 0)")
+
+
+class GolaSimSpec(ApparatusSpec):
+    """Protocol section ``apparatus: {kind: gola_sim, ...}``: the simulated station's parameters."""
+
+    kind: Literal["gola_sim"]
+    learner: GolaParams = GolaParams()
+    cap: CapConfig = CapConfig()
+    robot: SawyerParams = SawyerParams()
+    workspace: BoardWorkspace = BoardWorkspace()
+    ik: BoardIKParams = BoardIKParams()
+    workers: WorkerPopulationParams = WorkerPopulationParams()
+    task: WorkerTaskParams = WorkerTaskParams()
+    camera: CameraParams = CameraParams()
+    detector_noise: DetectorNoiseParams = DetectorNoiseParams()
+    lifter_model: str | None = Field(None, description="lifter checkpoint file; None = the shipped 27-frame model")
+    frames_per_cycle: int = Field(27, ge=1, le=2000, description="camera frames per task cycle [frames]")
+    frame_rate_hz: float = Field(30.0, gt=0.0, le=240.0, description="camera frame rate [Hz]")
+    learner_input: Literal["estimated", "true"] = Field(
+        "estimated", description="CAP the learner sees: from the lifted skeleton (the seed) or ground truth (an ablation)")
+    pictures: Literal["first_participant", "all", "none"] = Field("first_participant", description="whose GOLA iterations are rendered")
+    picture_size_px: tuple[int, int] = Field((320, 240), description="rendered picture width, height [px]")
+
+    condition_settings: ClassVar[type[ConditionSettings]] = GolaConditionSettings
