@@ -132,7 +132,13 @@ def _recorder_factory():
 
 
 def _respondent(loaded):
-    return None
+    """Synthetic responders answer the instruments of simulated participants; real ones are entered by hand."""
+    from study.instruments.synthetic import SyntheticRespondent
+    from study.population import Enrolment
+
+    if isinstance(loaded.protocol.participants, Enrolment) or not loaded.protocol.instruments.after_each_condition:
+        return None
+    return SyntheticRespondent.for_protocol(loaded)
 
 
 @app.command()
@@ -218,6 +224,81 @@ def score(
         except ApparatusError as exc:
             _fail(str(exc), EXIT_INVALID)
         typer.echo(f"{to}: {len(table)} frames scored")
+
+
+questionnaire = typer.Typer(no_args_is_help=True, help="Enter, import and check questionnaire answers.")
+app.add_typer(questionnaire, name="questionnaire")
+
+
+@questionnaire.command("enter")
+def questionnaire_enter(
+    study_dir: Path = typer.Argument(..., help="study folder"),
+    participant: str = typer.Option(..., "--participant", help="participant id"),
+    condition: str = typer.Option(..., "--condition", help="condition name"),
+    block: int | None = typer.Option(None, "--block", help="block (default: the only or first block)"),
+    instrument: str | None = typer.Option(None, "--instrument", help="only this instrument"),
+    entry: int = typer.Option(1, "--entry", min=1, max=2, help="1 = first entry, 2 = independent second entry of a paper form"),
+    by: str = typer.Option("experimenter", "--by", help="who enters (stored in the audit log)"),
+) -> None:
+    """Enter answers one item at a time ('b' goes back); each answer is saved as it is given."""
+    from study.instruments.entry_terminal import enter
+
+    try:
+        summary = enter(study_dir, participant, condition, block=block, instrument=instrument, entry=entry, entered_by=by)
+    except StudyError as exc:
+        _fail(str(exc), EXIT_INVALID)
+    typer.echo(summary.summary())
+
+
+@questionnaire.command("import")
+def questionnaire_import(
+    study_dir: Path = typer.Argument(..., help="study folder"),
+    csv_file: Path = typer.Argument(..., help="answers in the layout of docs/questionnaires.md"),
+    by: str = typer.Option("experimenter", "--by", help="who imports (stored in the audit log)"),
+) -> None:
+    """Import answers from a CSV file: all or nothing; importing a file twice changes nothing."""
+    from study.instruments.csv_import import CsvImportError, import_csv
+
+    try:
+        report = import_csv(study_dir, csv_file, imported_by=by)
+    except CsvImportError as exc:
+        for line in exc.problems:
+            typer.echo(line, err=True)
+        raise typer.Exit(EXIT_INVALID)
+    except StudyError as exc:
+        _fail(str(exc), EXIT_INVALID)
+    typer.echo(report.summary())
+
+
+@questionnaire.command("compare")
+def questionnaire_compare(
+    study_dir: Path = typer.Argument(..., help="study folder"),
+    participant: str | None = typer.Option(None, "--participant", help="only this participant"),
+) -> None:
+    """List every mismatch between first and second (double) entry."""
+    from study.instruments.double_entry import mismatch_report
+
+    try:
+        lines = mismatch_report(study_dir, participant)
+    except StudyError as exc:
+        _fail(str(exc))
+    for line in lines:
+        typer.echo(line)
+
+
+@app.command()
+def serve(
+    study_dir: Path = typer.Argument(..., help="study folder"),
+    host: str = typer.Option("127.0.0.1", "--host", help="address to bind (default: this machine only)"),
+    port: int = typer.Option(8000, "--port", help="TCP port"),
+) -> None:
+    """Serve the questionnaire web form (participant page) and the experimenter's progress page."""
+    from study.instruments.web import serve as run_server
+
+    try:
+        run_server(study_dir, host=host, port=port)
+    except StudyError as exc:
+        _fail(str(exc))
 
 
 def main() -> None:  # pragma: no cover - entry point

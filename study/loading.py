@@ -153,6 +153,14 @@ def check_protocol(protocol: StudyProtocol, base_dir: Path) -> tuple[list[tuple[
     for i, inst in enumerate(protocol.instruments.after_each_condition):
         if inst not in known:
             errors.append((("instruments", "after_each_condition", i), f"unknown instrument {inst!r} (known: {', '.join(sorted(known)) or 'none'})"))
+    named = [i for i in protocol.instruments.after_each_condition if i in known]
+    if named:
+        from study.instruments.library import load_instruments
+
+        try:
+            load_instruments(base_dir, protocol.instruments.files, named)
+        except ProtocolError as exc:  # a broken instrument file: its own file:line: field messages
+            errors.extend((("instruments", "after_each_condition"), f"instrument file problem: {line}") for line in exc.problems)
     names = set(protocol.condition_names())
     given = set(protocol.instruments.after_each_condition)
     for i, spec in enumerate(protocol.analyses):
