@@ -46,12 +46,7 @@ from study.timeseries import (
     TRIAL_METADATA,
     WORLD_FRAME,
     RecordingError,
-    read_events,
-    read_scalars,
-    read_skeletons,
-    read_transforms,
-    read_wrenches,
-    summarize,
+    read_trial,
 )
 
 BIDS_VERSION = "1.9.0"
@@ -157,11 +152,12 @@ def export_bids_motion(
     Args:
         path_in: the trial's MCAP file (a truncated file exports what its finished chunks hold).
         bids_root: dataset root; created with a ``dataset_description.json`` if new.
-        subject: BIDS subject label; default the recording's ``participant``.
+        subject: BIDS subject label; default the recording's ``participant_id``.
         session: BIDS session label, or None for none.
         task: BIDS task label; default the recording's ``condition``. ``TaskName`` is the
             unsanitised condition name.
-        run: BIDS run index; default the recording's ``repetition``.
+        run: BIDS run index; default the recording's ``repetition`` (required when the
+            trial's ``block`` is not 1, since repetitions restart in each block).
         tracking_system_names: tracksys label -> TrackingSystemName (default describes the
             skeleton or robot and the writer).
 
@@ -171,15 +167,20 @@ def export_bids_motion(
     Raises:
         RecordingError: the file is unreadable, or has nothing to export.
     """
-    summary = summarize(path_in)
+    data = read_trial(path_in)
+    summary = data.summary
     trial = summary.metadata.get(TRIAL_METADATA, {})
     recording = summary.metadata.get(RECORDING_METADATA, {})
     names = dict(tracking_system_names or {})
 
-    sub = bids_label(subject if subject is not None else trial.get("participant", ""), "subject")
+    sub = bids_label(subject if subject is not None else trial.get("participant_id", ""), "subject")
     ses = bids_label(session, "session") if session is not None else None
     task_name = task if task is not None else trial.get("condition", "")
     task_label = bids_label(task_name, "task")
+    if run is None and trial.get("block", "1") != "1":
+        # Repetition numbers restart in every block: defaulting run to the repetition would
+        # give two blocks the same file names.
+        raise RecordingError(f"{path_in}: trial is in block {trial['block']}; pass run= to number its BIDS run")
     run_index = int(run if run is not None else trial.get("repetition", 1))
     if run_index < 0:
         raise RecordingError(f"run must be a non-negative index, got {run_index}")
@@ -205,9 +206,8 @@ def export_bids_motion(
 
     systems: list[tuple[str, np.ndarray, np.ndarray, pd.DataFrame, dict[str, dict[str, str]], dict]] = []
     skipped: list[str] = []
-    for skeleton in sorted(c.name for c in summary.channels if c.kind == "skeleton_joints"):
+    for skeleton, series in sorted(data.skeletons.items()):
         label = bids_label(skeleton, "skeleton name")
-        series = read_skeletons(path_in, skeleton)
         if len(series.t) < 2:
             skipped.append(label)
             continue
@@ -221,7 +221,7 @@ def export_bids_motion(
         default_name = f"{skeleton} skeleton, Human3.6M 17 joints ({software})"
         systems.append((label, series.t, series.joints.reshape(len(series.t), -1), channels, frames, {"name": names.get(label, default_name), **counts}))
 
-    transforms = read_transforms(path_in)
+    transforms = data.transforms
     if len(transforms):
         pairs = transforms[["parent", "child"]].drop_duplicates().itertuples(index=False)
         pairs = sorted((p.child, p.parent) for p in pairs)
@@ -300,7 +300,7 @@ def export_bids_motion(
         acq = datetime.fromtimestamp((summary.start_time_ns + round(float(t[0]) * 1e9)) / 1e9, tz=UTC)
         acq_rows.append((files.motion_tsv.relative_to(subject_dir).as_posix(), acq.strftime("%Y-%m-%dT%H:%M:%S.%fZ")))
 
-    events = read_events(path_in)
+    events = data.events
     events_path = None
     if len(events):
         first_label, first_t = systems[0][0], float(systems[0][1][0])
@@ -324,83 +324,92 @@ def export_bids_motion(
     return BidsExport(written, events_path, scans_path, tuple(skipped), summary.complete)
 
 
-_ID_COLUMNS = ("study_id", "participant", "condition", "repetition", "attempt")
+_ID_COLUMNS = ("study_id", "participant_id", "condition", "block", "repetition", "attempt")
+_COUNT_COLUMNS = ("block", "repetition", "attempt")
 
 
 def tidy_timeseries(path_in: str | Path) -> tuple[pd.DataFrame, pd.DataFrame]:
     """A recording as tidy long tables: (numeric samples, events).
 
     The samples table has one row per sampled value: the trial identity columns
-    (``study_id``, ``participant``, ``condition``, ``repetition``, ``attempt``), then ``t`` [s
+    (``study_id``, ``participant_id``, ``condition``, ``block``, ``repetition``, ``attempt``;
+    None where the recording's metadata lacks one), then ``t`` [s
     since trial start], ``kind`` (scalar, skeleton, transform, wrench), ``source`` (scalar
     name, skeleton name, child frame, wrench name), ``frame`` (frame the value is expressed
     in, "" for scalars), ``variable`` (``value``; ``<joint>_x``; ``x`` ... ``qz``; ``fx`` ...
     ``tz``), ``value`` and ``unit`` ("" when the recording does not say, as for scalars).
     The events table has the identity columns, ``t``, ``level`` and ``text``.
     """
-    summary = summarize(path_in)
+    data = read_trial(path_in)
+    summary = data.summary
     trial = summary.metadata.get(TRIAL_METADATA, {})
     joint_names = summary.metadata.get(RECORDING_METADATA, {}).get("joint_names", "").split(",")
-    blocks: list[tuple[str, np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]] = []
+    # String columns are built as categorical codes: a minute of a 500 Hz trial gives
+    # millions of rows, and millions of Python strings cost more than the rest together.
+    categories: dict[str, dict[str, int]] = {c: {} for c in ("kind", "source", "frame", "variable", "unit")}
+
+    def codes(column: str, labels: np.ndarray | list[str]) -> np.ndarray:
+        table = categories[column]
+        return np.array([table.setdefault(label, len(table)) for label in labels], dtype=np.int32)
+
+    blocks: list[dict[str, np.ndarray]] = []
 
     def add(kind: str, source: np.ndarray, frame: np.ndarray, t: np.ndarray, variables: list[str], units: list[str], values: np.ndarray) -> None:
-        """Append ``values`` (N, V) sampled at ``t`` (N,) for ``source``/``frame`` (N,)."""
+        """Append ``values`` (N, V) sampled at ``t`` (N,) for ``source`` and ``frame`` (N,)."""
         n, v = values.shape
+        # Per-row labels repeat a handful of names: code the distinct ones, then index.
+        source_names, source_index = np.unique(source.astype(str), return_inverse=True)
+        frame_names, frame_index = np.unique(frame.astype(str), return_inverse=True)
         blocks.append(
-            (
-                kind,
-                np.repeat(source, v),
-                np.repeat(frame, v),
-                np.repeat(t, v),
-                np.tile(np.asarray(variables, dtype=object), n),
-                np.tile(np.asarray(units, dtype=object), n),
-                values.reshape(-1),
-            )
+            {
+                "t": np.repeat(t, v),
+                "kind": np.full(n * v, codes("kind", [kind])[0], dtype=np.int32),
+                "source": np.repeat(codes("source", source_names)[source_index], v),
+                "frame": np.repeat(codes("frame", frame_names)[frame_index], v),
+                "variable": np.tile(codes("variable", variables), n),
+                "value": values.reshape(-1).astype(float),
+                "unit": np.tile(codes("unit", units), n),
+            }
         )
 
-    scalars = read_scalars(path_in)
+    scalars = data.scalars
     if len(scalars):
         n = len(scalars)
-        add("scalar", scalars["channel"].to_numpy(dtype=object), np.full(n, "", dtype=object), scalars["t"].to_numpy(), ["value"], [""], scalars["value"].to_numpy()[:, None])
-    for name in sorted(c.name for c in summary.channels if c.kind == "skeleton_joints"):
-        series = read_skeletons(path_in, name)
+        add("scalar", scalars["channel"].to_numpy(dtype=object), np.full(n, ""), scalars["t"].to_numpy(), ["value"], [""], scalars["value"].to_numpy()[:, None])
+    variables = [f"{joint}_{axis}" for joint in joint_names for axis in "xyz"]
+    for name, series in sorted(data.skeletons.items()):
         n = len(series.t)
         if n:
-            variables = [f"{joint}_{axis}" for joint in joint_names for axis in "xyz"]
-            add("skeleton", np.full(n, name, dtype=object), np.full(n, WORLD_FRAME, dtype=object), series.t, variables, ["m"] * len(variables), series.joints.reshape(n, -1))
-    transforms = read_transforms(path_in)
+            add("skeleton", np.full(n, name), np.full(n, WORLD_FRAME), series.t, variables, ["m"] * len(variables), series.joints.reshape(n, -1))
+    transforms = data.transforms
     if len(transforms):
         cols = ["x", "y", "z", "qw", "qx", "qy", "qz"]
         add("transform", transforms["child"].to_numpy(dtype=object), transforms["parent"].to_numpy(dtype=object), transforms["t"].to_numpy(), cols, ["m"] * 3 + ["1"] * 4, transforms[cols].to_numpy())
-    wrenches = read_wrenches(path_in)
+    wrenches = data.wrenches
     if len(wrenches):
         cols = ["fx", "fy", "fz", "tx", "ty", "tz"]
         names = wrenches["name"].to_numpy(dtype=object)
         add("wrench", names, names, wrenches["t"].to_numpy(), cols, ["N"] * 3 + ["N m"] * 3, wrenches[cols].to_numpy())
 
-    if blocks:
-        parts = list(zip(*blocks))
-        kinds = np.concatenate([np.full(len(b[6]), b[0], dtype=object) for b in blocks])
-        table = pd.DataFrame(
-            {
-                "t": np.concatenate(parts[3]).astype(float),
-                "kind": pd.Categorical(kinds),
-                "source": pd.Categorical(np.concatenate(parts[1])),
-                "frame": pd.Categorical(np.concatenate(parts[2])),
-                "variable": pd.Categorical(np.concatenate(parts[4])),
-                "value": np.concatenate(parts[6]).astype(float),
-                "unit": pd.Categorical(np.concatenate(parts[5])),
-            }
-        )
-        table = table.sort_values(["t", "kind"], kind="stable", ignore_index=True)
-    else:
-        table = pd.DataFrame({c: pd.Series(dtype=float if c in ("t", "value") else object) for c in ("t", "kind", "source", "frame", "variable", "value", "unit")})
-    events = read_events(path_in)
+    columns = ("t", "kind", "source", "frame", "variable", "value", "unit")
+    merged = {c: np.concatenate([b[c] for b in blocks]) if blocks else np.empty(0, dtype=float if c in ("t", "value") else np.int32) for c in columns}
+    # Blocks are in kind order; a stable sort by time keeps that order among equal times.
+    order = np.argsort(merged["t"], kind="stable")
+    table = pd.DataFrame(
+        {
+            c: merged[c][order] if c in ("t", "value") else pd.Categorical.from_codes(merged[c][order], list(categories[c]))
+            for c in columns
+        }
+    )
+    events = data.events.copy()
     for position, column in enumerate(_ID_COLUMNS):
-        raw = trial.get(column, "")
+        raw = trial.get(column)
         # The recorder stores metadata as strings; counts go back to integers for joins.
-        value: str | int = int(raw) if column in ("repetition", "attempt") and raw.isdigit() else raw
-        table.insert(position, column, value)
+        value: str | int | None = int(raw) if column in _COUNT_COLUMNS and raw is not None and raw.isdigit() else raw
+        if isinstance(value, str):
+            table.insert(position, column, pd.Categorical.from_codes(np.zeros(len(table), dtype=np.int8), [value]))
+        else:
+            table.insert(position, column, value)
         events.insert(position, column, value)
     table.attrs["complete"] = events.attrs["complete"] = summary.complete
     return table, events

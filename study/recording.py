@@ -32,7 +32,7 @@ from __future__ import annotations
 
 import json
 import math
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 from importlib.metadata import version
 from pathlib import Path
 from types import TracebackType
@@ -151,7 +151,7 @@ rounds above 0.3."""
 def _json_number(value: float) -> bytes:
     """``value`` as a JSON number; null for NaN and infinities (JSON has no literal for them)."""
     v = float(value)
-    return repr(v).encode() if math.isfinite(v) else b"null"
+    return b"%r" % v if math.isfinite(v) else b"null"
 
 
 class McapTrialRecorder:
@@ -163,7 +163,7 @@ class McapTrialRecorder:
         start_time_ns: wall-clock time at which the trial started [ns since Unix epoch];
             message log times are ``start_time_ns + t * 1e9``.
         metadata: the trial's identity, written as the ``hrcstudy.trial`` MCAP metadata
-            record; must hold ``study_id``, ``participant``, ``condition``, ``repetition``,
+            record; must hold ``study_id``, ``participant_id``, ``condition``, ``repetition``,
             ``attempt`` and ``seed`` (more keys are kept); values are stored as strings.
         params: chunking, flushing, scene rate and drawing sizes.
 
@@ -224,7 +224,11 @@ class McapTrialRecorder:
         self._scene_period_s = None if self.params.scene_rate_hz is None else 1.0 / self.params.scene_rate_hz
         self._next_flush_t = self.params.flush_interval_s if self.params.flush_interval_s is not None else math.inf
         self._scalar_channels: dict[str, foxglove.Channel] = {}
+        # name -> the channel's BaseChannel.log: JSON bytes go straight to the Rust writer,
+        # skipping foxglove.Channel.log's per-message type checks (half a scalar's cost).
+        self._scalar_logs: dict[str, Callable[[bytes, int], None]] = {}
         self._wrench_channels: dict[str, tuple[foxglove.Channel, bytes]] = {}
+        self._wrench_logs: dict[str, Callable[[bytes, int], None]] = {}
         self._joint_channels: dict[str, PointCloudChannel] = {}
         self._scene_channels: dict[str, SceneUpdateChannel] = {}
         self._next_scene_t: dict[str, float] = {}
@@ -266,13 +270,16 @@ class McapTrialRecorder:
         Non-finite values are stored as JSON null and read back as NaN.
         """
         log_time = self._log_time(t)
-        prefix = b'{"t":' + repr(float(t)).encode() + b',"value":'
-        channels = self._scalar_channels
+        prefix = b'{"t":%r,"value":' % float(t)
+        logs = self._scalar_logs
+        isfinite = math.isfinite
         for name, value in values.items():
-            channel = channels.get(name)
-            if channel is None:
-                channel = channels[name] = self._json_channel(scalar_topic(name), SCALAR_SCHEMA, "scalar", name)
-            channel.log(prefix + _json_number(value) + b"}", log_time=log_time)
+            log = logs.get(name)
+            if log is None:
+                channel = self._scalar_channels[name] = self._json_channel(scalar_topic(name), SCALAR_SCHEMA, "scalar", name)
+                log = logs[name] = channel.base.log
+            v = float(value)
+            log(prefix + (b"%r}" % v if isfinite(v) else b"null}"), log_time)
 
     def skeleton(self, name: str, t: float, joints: np.ndarray) -> None:
         """Record skeleton ``name``'s ``(17, 3)`` world-frame joints [m] at ``t`` [s].
@@ -376,13 +383,13 @@ class McapTrialRecorder:
         if entry is None:
             channel = self._json_channel(wrench_topic(name), WRENCH_SCHEMA, "wrench", name, {"force_units": "N", "torque_units": "N m"})
             entry = self._wrench_channels[name] = (channel, json.dumps(name).encode())
-        channel, frame = entry
+            self._wrench_logs[name] = channel.base.log
+        frame = entry[1]
         fx, fy, fz = (_json_number(v) for v in f.tolist())
         tx, ty, tz = (_json_number(v) for v in tq.tolist())
-        channel.log(
-            b'{"t":%b,"frame_id":%b,"force":{"x":%b,"y":%b,"z":%b},"torque":{"x":%b,"y":%b,"z":%b}}'
-            % (repr(float(t)).encode(), frame, fx, fy, fz, tx, ty, tz),
-            log_time=log_time,
+        self._wrench_logs[name](
+            b'{"t":%r,"frame_id":%b,"force":{"x":%b,"y":%b,"z":%b},"torque":{"x":%b,"y":%b,"z":%b}}' % (float(t), frame, fx, fy, fz, tx, ty, tz),
+            log_time,
         )
 
     def event(self, t: float, text: str) -> None:

@@ -6,21 +6,16 @@ nothing from ``apparatus``: the analysis reads recordings through it.
 
 File layout (one file per trial attempt)
 ----------------------------------------
-=============================  ===========================  ==================================
-topic                          schema (encoding)            content
-=============================  ===========================  ==================================
-``/skeleton/<name>/joints``    ``foxglove.PointCloud``      the raw ``(17, 3)`` joints [m]:
-                               (protobuf)                   17 points, float64 x, y, z,
-                                                            stride 24 B, Human3.6M order
-``/skeleton/<name>/scene``     ``foxglove.SceneUpdate``     spheres at the joints and a
-                               (protobuf)                   line list of the bones (3D panel)
-``/tf``                        ``foxglove.FrameTransform``  pose of a child frame in its
-                               (protobuf)                   parent (robot links, end effector)
-``/wrench/<name>``             ``hrcstudy.Wrench`` (JSON)   force [N] and torque [N m]
-``/scalars/<name>``            ``hrcstudy.Scalar`` (JSON)   ``{"t": s, "value": float|null}``
-``/events``                    ``foxglove.Log`` (protobuf)  study events (INFO level)
-``/camera/<name>/image``       ``foxglove.CompressedImage`` JPEG camera frames
-=============================  ===========================  ==================================
+* ``/skeleton/<name>/joints``: ``foxglove.PointCloud`` (protobuf), the raw ``(17, 3)``
+  joints [m] as 17 points of float64 x, y, z (stride 24 B) in Human3.6M order;
+* ``/skeleton/<name>/scene``: ``foxglove.SceneUpdate`` (protobuf), spheres at the joints
+  and a line list of the bones, for Foxglove's 3D panel;
+* ``/tf``: ``foxglove.FrameTransform`` (protobuf), the pose of a child frame in its parent
+  (robot links, end effector, cameras);
+* ``/wrench/<name>``: ``hrcstudy.Wrench`` (JSON), force [N] and torque [N m];
+* ``/scalars/<name>``: ``hrcstudy.Scalar`` (JSON), ``{"t": s, "value": number or null}``;
+* ``/events``: ``foxglove.Log`` (protobuf), study events at INFO level;
+* ``/camera/<name>/image``: ``foxglove.CompressedImage`` (protobuf), JPEG frames.
 
 Every channel carries MCAP channel metadata ``hrcstudy.kind`` and ``hrcstudy.name`` so the
 reader never parses topic strings. Message log times are ``start_time_ns + t * 1e9`` (Unix
@@ -31,8 +26,9 @@ Truncated files
 ---------------
 A writer killed mid-trial leaves no summary or footer, and its last chunk is unfinished.
 Every reader here walks the file front to back with ``mcap``'s :class:`StreamReader`
-(non-seeking iteration), keeps each chunk only if it decodes whole and passes its CRC, and
-stops at the first record that does not: everything in finished chunks is returned, and
+(non-seeking iteration, which needs no summary), keeps each chunk only if it decompresses
+whole to its stated size and passes its CRC, and stops at the first record that is cut
+off or a chunk that is not whole: everything in finished chunks is returned, and
 :attr:`RecordingSummary.complete` (or ``DataFrame.attrs["complete"]``) says whether the file
 was closed properly.
 """
@@ -42,18 +38,25 @@ from __future__ import annotations
 import json
 import os
 import struct
+import zlib
 from collections.abc import Callable, Iterable
 from dataclasses import dataclass
+from io import BytesIO
 from pathlib import Path
 from typing import Any, Literal, NamedTuple
 
+import lz4.frame
 import numpy as np
 import pandas as pd
 import zstandard
+from mcap.data_stream import ReadDataStream
 from mcap.exceptions import McapError
-from mcap.records import Channel, Chunk, Footer, Message, Metadata, Schema
-from mcap.stream_reader import StreamReader, breakup_chunk
+from mcap.opcode import Opcode
+from mcap.records import Channel, Chunk, Footer, Metadata, Schema
+from mcap.stream_reader import StreamReader
 from mcap_protobuf.decoder import DecoderFactory
+
+from study.errors import StudyError
 
 FORMAT_VERSION = "1"
 """Version of this layout, stored in the ``hrcstudy.recording`` metadata record."""
@@ -67,7 +70,7 @@ N_JOINTS = 17
 TRIAL_METADATA = "hrcstudy.trial"
 RECORDING_METADATA = "hrcstudy.recording"
 END_METADATA = "hrcstudy.trial_end"
-REQUIRED_TRIAL_KEYS: tuple[str, ...] = ("study_id", "participant", "condition", "repetition", "attempt", "seed")
+REQUIRED_TRIAL_KEYS: tuple[str, ...] = ("study_id", "participant_id", "condition", "repetition", "attempt", "seed")
 """Keys every ``hrcstudy.trial`` metadata record has (plus ``start_time_ns``)."""
 
 KIND_KEY = "hrcstudy.kind"
@@ -110,7 +113,9 @@ SCALAR_SCHEMA: dict[str, Any] = {
     "type": "object",
     "properties": {
         "t": {"type": "number", "description": "Time since the trial started [s]"},
-        "value": {"type": ["number", "null"], "description": "Sample value; null if not finite"},
+        # A single type: Foxglove's JSON-schema reader rejects type lists such as
+        # ["number", "null"] (foxglove/studio packages/mcap-support/src/parseJsonSchema.ts).
+        "value": {"type": "number", "description": "Sample value; null when not finite (JSON has no NaN)"},
     },
     "required": ["t", "value"],
 }
@@ -140,7 +145,7 @@ WRENCH_SCHEMA: dict[str, Any] = {
 """JSON schema of ``/wrench/<name>`` messages."""
 
 
-class RecordingError(Exception):
+class RecordingError(StudyError):
     """A trial recording cannot be written, read or exported (message names file and field)."""
 
 
@@ -215,17 +220,25 @@ class ImageFrame:
     format: str
 
 
-# Exceptions the mcap parsers raise on a cut-off or half-written record: a short read
-# (EndOfFile, struct.error), the u64-max length the foxglove writer leaves on an unfinished
-# chunk (RecordLengthLimitExceeded), truncated compressed data (ZstdError, lz4's
-# RuntimeError) or a chunk whose CRC does not match (CRCValidationError, a ValueError).
-_TRUNCATION_ERRORS = (McapError, struct.error, ValueError, RuntimeError, zstandard.ZstdError)
+# Exceptions mcap's StreamReader raises on a cut-off or half-written record: a short read
+# (EndOfFile, struct.error, or UnicodeDecodeError, a ValueError, when a string is cut
+# inside a character) or the u64-max length the foxglove writer leaves on an unfinished
+# chunk (RecordLengthLimitExceeded, a McapError).
+_TRUNCATION_ERRORS = (McapError, struct.error, ValueError)
 
 _MCAP_MAGIC = b"\x89MCAP0\r\n"
+_RECORD_HEADER = struct.Struct("<BQ")  # opcode, record length
+_MESSAGE_HEADER = struct.Struct("<HIQQ")  # channel id, sequence, log time, publish time
+_SCHEMA, _CHANNEL, _MESSAGE = int(Opcode.SCHEMA), int(Opcode.CHANNEL), int(Opcode.MESSAGE)
+
+
+class _TornChunk(Exception):
+    """A chunk whose data is cut short or does not match its CRC (the writer's last chunk)."""
 
 
 @dataclass
 class _Scan:
+    path: Path
     complete: bool
     metadata: dict[str, dict[str, str]]
     channels: dict[int, Channel]
@@ -233,7 +246,7 @@ class _Scan:
     counts: dict[int, int]
     first_ns: dict[int, int]
     last_ns: dict[int, int]
-    kept: list[Message]
+    kept: list[tuple[int, int, bytes]]  # (channel id, log time [ns], message data)
 
     @property
     def start_time_ns(self) -> int:
@@ -241,18 +254,42 @@ class _Scan:
         return int(raw) if raw is not None else 0
 
 
+def _chunk_data(chunk: Chunk) -> bytes:
+    """The uncompressed records of ``chunk``; raises :class:`_TornChunk` if it is not whole."""
+    try:
+        if chunk.compression == "zstd":
+            data = zstandard.decompress(chunk.data, max_output_size=chunk.uncompressed_size)
+        elif chunk.compression == "lz4":
+            data = lz4.frame.decompress(chunk.data)
+        elif chunk.compression == "":
+            data = chunk.data
+        else:
+            raise RecordingError(f"unsupported chunk compression {chunk.compression!r}")
+    except (zstandard.ZstdError, RuntimeError) as err:  # lz4.frame raises RuntimeError
+        raise _TornChunk from err
+    if len(data) != chunk.uncompressed_size or (chunk.uncompressed_crc and zlib.crc32(data) != chunk.uncompressed_crc):
+        raise _TornChunk
+    return data
+
+
 def _scan(path: str | Path, keep: Callable[[Channel], bool] | None = None) -> _Scan:
     """Walk ``path`` front to back, keeping messages of channels for which ``keep`` is true.
 
-    Stops at the first record that is cut off or does not decode (a killed writer) and
-    reports whether the footer was reached.
+    Top-level records come from mcap's non-seeking :class:`StreamReader`, which needs no
+    summary. The records inside each chunk are parsed here with :mod:`struct`: mcap's
+    ``breakup_chunk`` builds a Python object per field and was 5x slower (about 4 us per
+    message; a minute of a 500 Hz trial holds some 650 000 messages). Stops at the first
+    record that is cut off or a chunk that is not whole (a killed writer) and reports
+    whether the footer was reached.
     """
     path = Path(path)
     try:
         stream = path.open("rb")
     except OSError as err:
         raise RecordingError(f"cannot open recording {path}: {err.strerror}") from err
-    scan = _Scan(False, {}, {}, {}, {}, {}, {}, [])
+    scan = _Scan(path, False, {}, {}, {}, {}, {}, {}, [])
+    counts, first_ns, last_ns, kept = scan.counts, scan.first_ns, scan.last_ns, scan.kept
+    keep_ids: dict[int, bool] = {}
     with stream:
         if stream.read(len(_MCAP_MAGIC)) != _MCAP_MAGIC:
             raise RecordingError(f"{path} is not an MCAP file (bad magic)")
@@ -260,30 +297,48 @@ def _scan(path: str | Path, keep: Callable[[Channel], bool] | None = None) -> _S
         size = os.fstat(stream.fileno()).st_size
         # A record can never be longer than the file; this turns the placeholder length of
         # an unfinished chunk into an error instead of an attempt to read 16 EiB.
-        reader = StreamReader(stream, emit_chunks=True, record_size_limit=size)
-        records = reader.records
-        keep_ids: dict[int, bool] = {}
+        records = StreamReader(stream, emit_chunks=True, record_size_limit=size).records
         saw_footer = False
         while True:
             try:
                 record = next(records)
-                inner = breakup_chunk(record, validate_crc=True) if isinstance(record, Chunk) else [record]
+                data = _chunk_data(record) if isinstance(record, Chunk) else None
             except StopIteration:
                 # StreamReader stops only after the footer and the closing magic.
                 scan.complete = saw_footer
                 break
-            except _TRUNCATION_ERRORS:
-                return scan
-            for rec in inner:
-                if isinstance(rec, Message):
-                    cid = rec.channel_id
-                    if cid in scan.counts:
-                        scan.counts[cid] += 1
-                        scan.first_ns[cid] = min(scan.first_ns[cid], rec.log_time)
-                        scan.last_ns[cid] = max(scan.last_ns[cid], rec.log_time)
+            except (_TornChunk, *_TRUNCATION_ERRORS):
+                break
+            if data is None:
+                if isinstance(record, Metadata):
+                    scan.metadata[record.name] = dict(record.metadata)
+                elif isinstance(record, Channel):
+                    scan.channels.setdefault(record.id, record)
+                elif isinstance(record, Schema):
+                    scan.schemas.setdefault(record.id, record)
+                elif isinstance(record, Footer):
+                    saw_footer = True
+                continue
+            offset, end = 0, len(data)
+            while offset < end:
+                if offset + _RECORD_HEADER.size > end:
+                    raise RecordingError(f"{path}: malformed record in the chunk starting at log time {record.message_start_time} ns")
+                opcode, length = _RECORD_HEADER.unpack_from(data, offset)
+                offset += _RECORD_HEADER.size
+                stop = offset + length
+                if stop > end or (opcode == _MESSAGE and length < _MESSAGE_HEADER.size):
+                    raise RecordingError(f"{path}: malformed record in the chunk starting at log time {record.message_start_time} ns")
+                if opcode == _MESSAGE:
+                    cid, _, log_time, _ = _MESSAGE_HEADER.unpack_from(data, offset)
+                    if cid in counts:
+                        counts[cid] += 1
+                        if log_time < first_ns[cid]:
+                            first_ns[cid] = log_time
+                        if log_time > last_ns[cid]:
+                            last_ns[cid] = log_time
                     else:
-                        scan.counts[cid] = 1
-                        scan.first_ns[cid] = scan.last_ns[cid] = rec.log_time
+                        counts[cid] = 1
+                        first_ns[cid] = last_ns[cid] = log_time
                     if keep is not None:
                         wanted = keep_ids.get(cid)
                         if wanted is None:
@@ -292,30 +347,30 @@ def _scan(path: str | Path, keep: Callable[[Channel], bool] | None = None) -> _S
                                 raise RecordingError(f"{path}: message on channel {cid} before its channel record")
                             wanted = keep_ids[cid] = keep(channel)
                         if wanted:
-                            scan.kept.append(rec)
-                elif isinstance(rec, Channel):
-                    scan.channels.setdefault(rec.id, rec)
-                elif isinstance(rec, Schema):
-                    scan.schemas.setdefault(rec.id, rec)
-                elif isinstance(rec, Metadata):
-                    scan.metadata[rec.name] = dict(rec.metadata)
-                elif isinstance(rec, Footer):
-                    saw_footer = True
+                            kept.append((cid, log_time, data[offset + _MESSAGE_HEADER.size : stop]))
+                elif opcode == _CHANNEL:
+                    channel = Channel.read(ReadDataStream(BytesIO(data[offset:stop])))
+                    scan.channels.setdefault(channel.id, channel)
+                elif opcode == _SCHEMA:
+                    schema = Schema.read(ReadDataStream(BytesIO(data[offset:stop])))
+                    scan.schemas.setdefault(schema.id, schema)
+                offset = stop
     return scan
+
+
+_KINDS = ("scalar", "skeleton_joints", "skeleton_scene", "transform", "wrench", "event", "image")
 
 
 def _kind(channel: Channel) -> ChannelKind:
     kind = channel.metadata.get(KIND_KEY, "other")
-    return kind if kind in ("scalar", "skeleton_joints", "skeleton_scene", "transform", "wrench", "event", "image") else "other"  # type: ignore[return-value]
+    return kind if kind in _KINDS else "other"  # type: ignore[return-value]
 
 
 def _seconds(log_time_ns: int, start_ns: int) -> float:
     return (log_time_ns - start_ns) / 1e9
 
 
-def summarize(path: str | Path) -> RecordingSummary:
-    """Channels, message counts, time range, metadata and completeness of a recording."""
-    scan = _scan(path)
+def _summary(scan: _Scan) -> RecordingSummary:
     start = scan.start_time_ns
     infos = []
     for cid, channel in scan.channels.items():
@@ -336,7 +391,7 @@ def summarize(path: str | Path) -> RecordingSummary:
     total = sum(scan.counts.values())
     end = scan.metadata.get(END_METADATA)
     return RecordingSummary(
-        path=Path(path),
+        path=scan.path,
         complete=scan.complete,
         status=end.get("status") if end is not None else None,
         start_time_ns=start,
@@ -346,6 +401,11 @@ def summarize(path: str | Path) -> RecordingSummary:
         t_start=_seconds(min(scan.first_ns.values()), start) if total else float("nan"),
         t_end=_seconds(max(scan.last_ns.values()), start) if total else float("nan"),
     )
+
+
+def summarize(path: str | Path) -> RecordingSummary:
+    """Channels, message counts, time range, metadata and completeness of a recording."""
+    return _summary(_scan(path))
 
 
 def list_channels(path: str | Path) -> tuple[ChannelInfo, ...]:
@@ -375,34 +435,43 @@ class _Decoded(NamedTuple):
     message: Any
 
 
-def _read_kind(path: str | Path, kind: ChannelKind, names: Iterable[str] | None = None) -> tuple[_Scan, list[_Decoded]]:
-    """Decode the messages of channels of ``kind`` (restricted to ``names``), sorted by time."""
-    wanted = None if names is None else set(names)
+def _names(names: Iterable[str] | str | None) -> set[str] | None:
+    return None if names is None else {names} if isinstance(names, str) else set(names)
+
+
+def _keep(kinds: Iterable[ChannelKind], names: set[str] | None = None) -> Callable[[Channel], bool]:
+    wanted_kinds = set(kinds)
 
     def keep(channel: Channel) -> bool:
-        return _kind(channel) == kind and (wanted is None or channel.metadata.get(NAME_KEY, "") in wanted)
+        return _kind(channel) in wanted_kinds and (names is None or channel.metadata.get(NAME_KEY, "") in names)
 
-    scan = _scan(path, keep)
-    if wanted is not None:
+    return keep
+
+
+def _decode(scan: _Scan, kind: ChannelKind, names: set[str] | None = None) -> list[_Decoded]:
+    """Decode the kept messages of channels of ``kind`` (restricted to ``names``), sorted by time."""
+    if names is not None:
         present = {c.metadata.get(NAME_KEY, "") for c in scan.channels.values() if _kind(c) == kind}
-        missing = sorted(wanted - present)
+        missing = sorted(names - present)
         if missing:
-            raise RecordingError(f"{path}: no {kind} channel named {missing}; available: {sorted(present)}")
+            raise RecordingError(f"{scan.path}: no {kind} channel named {missing}; available: {sorted(present)}")
+    keep = _keep([kind], names)
     factory = DecoderFactory()
-    decoders: dict[int, Callable[[bytes], Any]] = {}
+    decoders: dict[int, Callable[[bytes], Any] | None] = {}
     start = scan.start_time_ns
     out: list[_Decoded] = []
-    for message in scan.kept:
-        channel = scan.channels[message.channel_id]
-        decode = decoders.get(channel.id)
-        if decode is None:
-            decode = decoders[channel.id] = _decoder(factory, channel, scan.schemas.get(channel.schema_id), path)
-        out.append(_Decoded(_seconds(message.log_time, start), channel, decode(message.data)))
+    for cid, log_time, data in scan.kept:
+        if cid not in decoders:
+            channel = scan.channels[cid]
+            decoders[cid] = _decoder(factory, channel, scan.schemas.get(channel.schema_id), scan.path) if keep(channel) else None
+        decode = decoders[cid]
+        if decode is not None:
+            out.append(_Decoded(_seconds(log_time, start), scan.channels[cid], decode(data)))
     out.sort(key=lambda d: d.t)
-    return scan, out
+    return out
 
 
-def _decoder(factory: DecoderFactory, channel: Channel, schema: Schema | None, path: str | Path) -> Callable[[bytes], Any]:
+def _decoder(factory: DecoderFactory, channel: Channel, schema: Schema | None, path: Path) -> Callable[[bytes], Any]:
     if channel.message_encoding == "json":
         return json.loads
     decode = factory.decoder_for(channel.message_encoding, schema)
@@ -411,11 +480,83 @@ def _decoder(factory: DecoderFactory, channel: Channel, schema: Schema | None, p
     return decode
 
 
-def _frame(columns: dict[str, Any], scan: _Scan, path: str | Path) -> pd.DataFrame:
+def _frame(columns: dict[str, Any], scan: _Scan) -> pd.DataFrame:
     frame = pd.DataFrame(columns)
     frame.attrs["complete"] = scan.complete
-    frame.attrs["path"] = str(path)
+    frame.attrs["path"] = str(scan.path)
     return frame
+
+
+def _scalars(scan: _Scan, names: set[str] | None, wide: bool) -> pd.DataFrame:
+    decoded = _decode(scan, "scalar", names)
+    n = len(decoded)
+    t = np.fromiter((d.t for d in decoded), float, n)
+    channel = [d.channel.metadata.get(NAME_KEY, "") for d in decoded]
+    value = np.fromiter((np.nan if d.message["value"] is None else d.message["value"] for d in decoded), float, n)
+    long = _frame({"t": t, "channel": pd.Series(channel, dtype=object), "value": value}, scan)
+    if not wide:
+        return long
+    table = long.pivot_table(index="t", columns="channel", values="value", aggfunc="last", dropna=False)
+    table.columns.name = None
+    table.attrs.update(long.attrs)
+    return table
+
+
+def _skeleton(scan: _Scan, name: str) -> SkeletonSeries:
+    decoded = _decode(scan, "skeleton_joints", {name})
+    t = np.fromiter((d.t for d in decoded), float, len(decoded))
+    joints = np.empty((len(decoded), N_JOINTS, 3))
+    for i, d in enumerate(decoded):
+        cloud = d.message
+        layout = [(f.name, f.offset, f.type) for f in cloud.fields]
+        # PackedElementField.NumericType FLOAT64 == 8 in foxglove's PackedElementField.proto.
+        if layout != [("x", 0, 8), ("y", 8, 8), ("z", 16, 8)] or cloud.point_stride != 24 or len(cloud.data) != 24 * N_JOINTS:
+            raise RecordingError(f"{scan.path}: skeleton '{name}' sample {i} is not 17 float64 xyz points")
+        joints[i] = np.frombuffer(cloud.data, dtype="<f8").reshape(N_JOINTS, 3)
+    return SkeletonSeries(t, joints)
+
+
+_TRANSFORM_COLUMNS = ("t", "parent", "child", "x", "y", "z", "qw", "qx", "qy", "qz")
+
+
+def _transforms(scan: _Scan, child: str | None) -> pd.DataFrame:
+    rows = [
+        (d.t, m.parent_frame_id, m.child_frame_id, m.translation.x, m.translation.y, m.translation.z, m.rotation.w, m.rotation.x, m.rotation.y, m.rotation.z)
+        for d in _decode(scan, "transform")
+        for m in (d.message,)
+        if child is None or m.child_frame_id == child
+    ]
+    data = {c: [r[i] for r in rows] for i, c in enumerate(_TRANSFORM_COLUMNS)}
+    return _frame(data, scan).astype({c: float for c in _TRANSFORM_COLUMNS if c not in ("parent", "child")})
+
+
+_WRENCH_COLUMNS = ("t", "name", "fx", "fy", "fz", "tx", "ty", "tz")
+
+
+def _wrenches(scan: _Scan, name: str | None) -> pd.DataFrame:
+    rows = []
+    for d in _decode(scan, "wrench", None if name is None else {name}):
+        f, tq = d.message["force"], d.message["torque"]
+        rows.append((d.t, d.channel.metadata.get(NAME_KEY, ""), f["x"], f["y"], f["z"], tq["x"], tq["y"], tq["z"]))
+    data = {c: [r[i] for r in rows] for i, c in enumerate(_WRENCH_COLUMNS)}
+    # JSON null (a non-finite value) becomes NaN here.
+    return _frame(data, scan).astype({c: float for c in _WRENCH_COLUMNS if c != "name"})
+
+
+_LOG_LEVELS = {0: "UNKNOWN", 1: "DEBUG", 2: "INFO", 3: "WARNING", 4: "ERROR", 5: "FATAL"}
+"""foxglove.Log.Level numbers (foxglove-sdk schemas/proto/foxglove/Log.proto)."""
+
+
+def _events(scan: _Scan) -> pd.DataFrame:
+    decoded = _decode(scan, "event")
+    return _frame(
+        {
+            "t": np.fromiter((d.t for d in decoded), float, len(decoded)),
+            "level": pd.Series([_LOG_LEVELS.get(d.message.level, str(d.message.level)) for d in decoded], dtype=object),
+            "text": pd.Series([d.message.message for d in decoded], dtype=object),
+        },
+        scan,
+    )
 
 
 def read_scalars(path: str | Path, names: Iterable[str] | None = None, *, wide: bool = False) -> pd.DataFrame:
@@ -429,32 +570,13 @@ def read_scalars(path: str | Path, names: Iterable[str] | None = None, *, wide: 
 
     ``attrs["complete"]`` tells whether the file was closed by its writer.
     """
-    scan, decoded = _read_kind(path, "scalar", names)
-    t = np.fromiter((d.t for d in decoded), float, len(decoded))
-    channel = [d.channel.metadata.get(NAME_KEY, "") for d in decoded]
-    value = np.fromiter((np.nan if d.message["value"] is None else d.message["value"] for d in decoded), float, len(decoded))
-    long = _frame({"t": t, "channel": pd.Series(channel, dtype=object), "value": value}, scan, path)
-    if not wide:
-        return long
-    table = long.pivot_table(index="t", columns="channel", values="value", aggfunc="last", dropna=False)
-    table.columns.name = None
-    table.attrs.update(long.attrs)
-    return table
+    wanted = _names(names)
+    return _scalars(_scan(path, _keep(["scalar"], wanted)), wanted, wide)
 
 
 def read_skeletons(path: str | Path, name: str) -> SkeletonSeries:
     """Raw joints of skeleton ``name``: ``t`` (N,) [s since trial start], ``joints`` (N, 17, 3) [m]."""
-    _, decoded = _read_kind(path, "skeleton_joints", [name])
-    t = np.fromiter((d.t for d in decoded), float, len(decoded))
-    joints = np.empty((len(decoded), N_JOINTS, 3))
-    for i, d in enumerate(decoded):
-        cloud = d.message
-        layout = [(f.name, f.offset, f.type) for f in cloud.fields]
-        # PackedElementField.NumericType FLOAT64 == 8 in foxglove's PackedElementField.proto.
-        if layout != [("x", 0, 8), ("y", 8, 8), ("z", 16, 8)] or cloud.point_stride != 24 or len(cloud.data) != 24 * N_JOINTS:
-            raise RecordingError(f"{path}: skeleton '{name}' sample {i} is not 17 float64 xyz points")
-        joints[i] = np.frombuffer(cloud.data, dtype="<f8").reshape(N_JOINTS, 3)
-    return SkeletonSeries(t, joints)
+    return _skeleton(_scan(path, _keep(["skeleton_joints"], {name})), name)
 
 
 def read_transforms(path: str | Path, child: str | None = None) -> pd.DataFrame:
@@ -464,52 +586,58 @@ def read_transforms(path: str | Path, child: str | None = None) -> pd.DataFrame:
         path: the recording.
         child: keep only this child frame (all when None).
     """
-    scan, decoded = _read_kind(path, "transform")
-    rows = [
-        (d.t, m.parent_frame_id, m.child_frame_id, m.translation.x, m.translation.y, m.translation.z, m.rotation.w, m.rotation.x, m.rotation.y, m.rotation.z)
-        for d in decoded
-        for m in (d.message,)
-        if child is None or m.child_frame_id == child
-    ]
-    cols = ("t", "parent", "child", "x", "y", "z", "qw", "qx", "qy", "qz")
-    data = {c: [r[i] for r in rows] for i, c in enumerate(cols)}
-    frame = _frame(data, scan, path)
-    return frame.astype({c: float for c in cols if c not in ("parent", "child")})
+    return _transforms(_scan(path, _keep(["transform"])), child)
 
 
 def read_wrenches(path: str | Path, name: str | None = None) -> pd.DataFrame:
     """Wrenches: ``t`` [s], ``name``, ``fx``, ``fy``, ``fz`` [N], ``tx``, ``ty``, ``tz`` [N m]."""
-    scan, decoded = _read_kind(path, "wrench", None if name is None else [name])
-    cols = ("t", "name", "fx", "fy", "fz", "tx", "ty", "tz")
-    rows = []
-    for d in decoded:
-        f, tq = d.message["force"], d.message["torque"]
-        rows.append((d.t, d.channel.metadata.get(NAME_KEY, ""), f["x"], f["y"], f["z"], tq["x"], tq["y"], tq["z"]))
-    data = {c: [r[i] for r in rows] for i, c in enumerate(cols)}
-    frame = _frame(data, scan, path)
-    return frame.astype({c: float for c in cols if c != "name"})
+    return _wrenches(_scan(path, _keep(["wrench"], None if name is None else {name})), name)
 
 
 def read_events(path: str | Path) -> pd.DataFrame:
     """Study events: ``t`` [s since trial start], ``level`` (foxglove.Log level name), ``text``."""
-    scan, decoded = _read_kind(path, "event")
-    levels = {0: "UNKNOWN", 1: "DEBUG", 2: "INFO", 3: "WARNING", 4: "ERROR", 5: "FATAL"}
-    frame = _frame(
-        {
-            "t": np.fromiter((d.t for d in decoded), float, len(decoded)),
-            "level": pd.Series([levels.get(d.message.level, str(d.message.level)) for d in decoded], dtype=object),
-            "text": pd.Series([d.message.message for d in decoded], dtype=object),
-        },
-        scan,
-        path,
-    )
-    return frame
+    return _events(_scan(path, _keep(["event"])))
 
 
 def read_images(path: str | Path, name: str) -> list[ImageFrame]:
     """Frames of camera ``name`` in time order."""
-    _, decoded = _read_kind(path, "image", [name])
-    return [ImageFrame(d.t, bytes(d.message.data), d.message.frame_id, d.message.format) for d in decoded]
+    scan = _scan(path, _keep(["image"], {name}))
+    return [ImageFrame(d.t, bytes(d.message.data), d.message.frame_id, d.message.format) for d in _decode(scan, "image", {name})]
+
+
+@dataclass(frozen=True)
+class TrialData:
+    """Everything but camera frames of one recording, read in a single pass.
+
+    Attributes:
+        summary: as :func:`summarize`.
+        scalars: as :func:`read_scalars` (long).
+        skeletons: skeleton name -> as :func:`read_skeletons`.
+        transforms: as :func:`read_transforms`.
+        wrenches: as :func:`read_wrenches`.
+        events: as :func:`read_events`.
+    """
+
+    summary: RecordingSummary
+    scalars: pd.DataFrame
+    skeletons: dict[str, SkeletonSeries]
+    transforms: pd.DataFrame
+    wrenches: pd.DataFrame
+    events: pd.DataFrame
+
+
+def read_trial(path: str | Path) -> TrialData:
+    """Read a recording's scalars, skeletons, transforms, wrenches and events in one pass."""
+    scan = _scan(path, _keep(["scalar", "skeleton_joints", "transform", "wrench", "event"]))
+    names = sorted({c.metadata.get(NAME_KEY, "") for c in scan.channels.values() if _kind(c) == "skeleton_joints"})
+    return TrialData(
+        summary=_summary(scan),
+        scalars=_scalars(scan, None, False),
+        skeletons={name: _skeleton(scan, name) for name in names},
+        transforms=_transforms(scan, None),
+        wrenches=_wrenches(scan, None),
+        events=_events(scan),
+    )
 
 
 __all__ = [
@@ -518,6 +646,7 @@ __all__ = [
     "RecordingError",
     "RecordingSummary",
     "SkeletonSeries",
+    "TrialData",
     "is_complete",
     "list_channels",
     "read_events",
@@ -526,6 +655,7 @@ __all__ = [
     "read_scalars",
     "read_skeletons",
     "read_transforms",
+    "read_trial",
     "read_wrenches",
     "summarize",
     "time_range",

@@ -16,7 +16,7 @@ from study.recording import McapTrialRecorder, RecordingParams
 from study.timeseries import RecordingError, read_skeletons
 
 START_NS = 1_700_000_000_250_000_000  # 2023-11-14T22:13:20.250000Z
-META = {"study_id": "gola", "participant": "P-07", "condition": "Learnt pose", "repetition": 2, "attempt": 1, "seed": 9}
+META = {"study_id": "gola", "participant_id": "P-07", "condition": "Learnt pose", "repetition": 2, "attempt": 1, "seed": 9}
 
 # Restricted keywords of the BIDS motion spec (modality-specific-files/motion.md).
 COMPONENTS = {"x", "y", "z", "quat_x", "quat_y", "quat_z", "quat_w", "n/a"}
@@ -162,14 +162,15 @@ def test_labels_and_nothing_to_export(tmp_path):
 
 def test_tidy_table(recording):
     table, events = tidy_timeseries(recording)
-    assert list(table.columns) == ["study_id", "participant", "condition", "repetition", "attempt", "t", "kind", "source", "frame", "variable", "value", "unit"]
+    assert list(table.columns) == ["study_id", "participant_id", "condition", "block", "repetition", "attempt", "t", "kind", "source", "frame", "variable", "value", "unit"]
     assert table.attrs["complete"] is True
     counts = table["kind"].value_counts()
     assert counts["scalar"] == 100
     assert counts["skeleton"] == 2 * 100 * 51
     assert counts["transform"] == (100 + 50) * 7
     assert counts["wrench"] == 100 * 6
-    assert (table["participant"] == "P-07").all() and (table["repetition"] == 2).all()
+    assert (table["participant_id"] == "P-07").all() and (table["repetition"] == 2).all()
+    assert table["block"].isna().all()  # this recording's metadata has no block
     row = table[(table["source"] == "true") & (table["variable"] == "left_wrist_z") & (table["t"] == 0.01)]
     assert row["value"].item() == pytest.approx(_joints(5)[13, 2]) and row["unit"].item() == "m"
     fz = table[(table["kind"] == "wrench") & (table["variable"] == "fz")]
@@ -193,6 +194,19 @@ def test_export_timeseries_writes_readable_tables(recording, tmp_path, fmt):
 def test_export_timeseries_rejects_unknown_format(recording, tmp_path):
     with pytest.raises(RecordingError, match="format must be 'parquet' or 'csv', got 'xlsx'"):
         export_timeseries(recording, tmp_path, "xlsx")  # type: ignore[arg-type]
+
+
+def test_later_block_needs_an_explicit_run(tmp_path):
+    path = tmp_path / "block2.mcap"
+    with McapTrialRecorder(path, START_NS, {**META, "block": 2}) as rec:
+        for k in range(3):
+            rec.skeleton("true", k / 500.0, _joints(k))
+    with pytest.raises(RecordingError, match="trial is in block 2; pass run="):
+        export_bids_motion(path, tmp_path / "bids")
+    out = export_bids_motion(path, tmp_path / "bids", run=4)
+    assert "_run-4_" in out.tracking_systems["true"].motion_tsv.name
+    table, _ = tidy_timeseries(path)
+    assert (table["block"] == 2).all()
 
 
 def test_acq_time_regex(recording, tmp_path):

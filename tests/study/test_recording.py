@@ -29,7 +29,7 @@ from study.timeseries import (
 )
 
 START_NS = 1_700_000_000_123_456_789
-META = {"study_id": "gola", "participant": "P07", "condition": "Learnt", "repetition": 2, "attempt": 1, "seed": 1234}
+META = {"study_id": "gola", "participant_id": "P07", "condition": "Learnt", "repetition": 2, "attempt": 1, "seed": 1234}
 
 
 def _joints(k: int) -> np.ndarray:
@@ -252,6 +252,31 @@ def test_json_schemas_describe_the_messages(recorded):
     assert seen["hrcstudy.Wrench"]["frame_id"] == "wrist"
 
 
+def _foxglove_can_parse(schema: dict, where: str = "") -> None:
+    """Apply the rules of Foxglove's JSON-schema reader (foxglove/studio,
+    packages/mcap-support/src/parseJsonSchema.ts): the root and every nested object has
+    "type": "object"; each property has one type among boolean, string, number, integer,
+    object and array (of one of those); anything else (type lists, "null") is rejected,
+    and the Foxglove app would show no fields for the topic."""
+    assert schema.get("type") == "object", where
+    for name, field in schema["properties"].items():
+        kind = field.get("type")
+        assert kind in ("boolean", "string", "number", "integer", "object", "array"), f"{where}.{name}: {kind!r}"
+        if kind == "object":
+            _foxglove_can_parse(field, f"{where}.{name}")
+        if kind == "array":
+            assert field["items"]["type"] in ("boolean", "string", "number", "integer", "object"), f"{where}.{name}[]"
+
+
+def test_json_schemas_are_readable_by_foxglove(recorded):
+    path, _ = recorded
+    schemas = _file_schemas(path)
+    for name in ("hrcstudy.Scalar", "hrcstudy.Wrench"):
+        _foxglove_can_parse(json.loads(schemas[name].data), name)
+    with pytest.raises(AssertionError):  # the checker does reject what Foxglove rejects
+        _foxglove_can_parse({"type": "object", "properties": {"value": {"type": ["number", "null"]}}})
+
+
 def _scenes(path, name):
     factory = DecoderFactory()
     with path.open("rb") as f:
@@ -370,3 +395,15 @@ def test_periodic_flush_finishes_chunks_by_trial_time(tmp_path):
     assert len(chunks) == 10
     starts = sorted((c.message_start_time - START_NS) / 1e9 for c in chunks)
     np.testing.assert_allclose(starts, np.arange(10) * 0.1, atol=1e-9)
+
+
+def test_file_is_chunked_indexed_and_readable_by_the_mcap_library(recorded):
+    path, _ = recorded
+    with path.open("rb") as f:
+        reader = make_reader(f, validate_crcs=True)
+        summary = reader.get_summary()
+        messages = sum(1 for _ in reader.iter_messages())
+    assert summary.statistics.message_count == messages == summarize(path).message_count
+    assert len(summary.chunk_indexes) > 1
+    assert all(index.compression == "zstd" and index.message_index_offsets for index in summary.chunk_indexes)
+    assert {m.name for m in summary.metadata_indexes} == {"hrcstudy.trial", "hrcstudy.recording", "hrcstudy.trial_end"}

@@ -29,7 +29,7 @@ from study.timeseries import (
 
 REPO = Path(__file__).resolve().parents[2]
 START_NS = 1_700_000_000_000_000_000
-META = {"study_id": "s", "participant": "P01", "condition": "Learnt", "repetition": 1, "attempt": 1, "seed": 3}
+META = {"study_id": "s", "participant_id": "P01", "condition": "Learnt", "repetition": 1, "attempt": 1, "seed": 3}
 
 
 def _write(path: Path, ticks: int, params: RecordingParams) -> None:
@@ -55,6 +55,9 @@ def test_complete_file_lists_channels_and_range(tmp_path):
 
 def test_every_cut_of_a_file_reads_a_prefix_of_it(tmp_path):
     """Cut a finished file at many byte offsets: each cut reads, and reads a prefix."""
+    with pytest.raises(RecordingError, match="is not an MCAP file"):
+        (tmp_path / "seven.mcap").write_bytes(b"\x89MCAP0\r")
+        summarize(tmp_path / "seven.mcap")
     path = tmp_path / "whole.mcap"
     _write(path, 400, RecordingParams(chunk_size_bytes=4096, flush_interval_s=None))
     data = path.read_bytes()
@@ -62,7 +65,9 @@ def test_every_cut_of_a_file_reads_a_prefix_of_it(tmp_path):
     assert len(full) == 400
     previous = 0
     cut_path = tmp_path / "cut.mcap"
-    for offset in np.linspace(8, len(data) - 1, 60).astype(int):
+    # Densely through the header, metadata and first chunks, then spread over the file.
+    offsets = np.unique(np.concatenate([np.arange(8, 3000, 7), np.linspace(3000, len(data) - 1, 60).astype(int)]))
+    for offset in offsets:
         cut_path.write_bytes(data[:offset])
         summary = summarize(cut_path)
         assert not summary.complete and summary.status in (None, "finished")
@@ -84,7 +89,7 @@ CHILD = textwrap.dedent(
     from study.recording import McapTrialRecorder, RecordingParams
 
     params = RecordingParams(chunk_size_bytes=int(sys.argv[2]), flush_interval_s=0.25, scene_rate_hz=50.0)
-    meta = {"study_id": "s", "participant": "P01", "condition": "Learnt", "repetition": 1, "attempt": 1, "seed": 3}
+    meta = {"study_id": "s", "participant_id": "P01", "condition": "Learnt", "repetition": 1, "attempt": 1, "seed": 3}
     rec = McapTrialRecorder(sys.argv[1], 1_700_000_000_000_000_000, meta, params)
     start = time.perf_counter()
     k = 0
@@ -124,7 +129,7 @@ def test_writer_killed_mid_trial_leaves_its_finished_chunks_readable(tmp_path, c
 
     summary = summarize(path)
     assert not summary.complete and summary.status is None
-    assert read_metadata(path)["hrcstudy.trial"]["participant"] == "P01"
+    assert read_metadata(path)["hrcstudy.trial"]["participant_id"] == "P01"
     k = read_scalars(path, ["k"])["value"].to_numpy()
     # At least every tick before the last reported flush, with no gap and nothing torn.
     assert len(k) >= reported
