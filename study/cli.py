@@ -128,7 +128,12 @@ def run(
 
 
 def _recorder_factory():
-    return None
+    """Every trial attempt is recorded to its own MCAP file (study.recording)."""
+    import time
+
+    from study.recording import McapTrialRecorder
+
+    return lambda path, metadata: McapTrialRecorder(path, time.time_ns(), metadata)
 
 
 def _respondent(loaded):
@@ -172,18 +177,27 @@ def export(
     study_dir: Path = typer.Argument(..., help="study folder"),
     fmt: str = typer.Option("csv", "--format", help="csv or parquet"),
     to: Path = typer.Option(..., "--to", help="output folder"),
+    timeseries: bool = typer.Option(False, "--timeseries", help="also export each trial's recorded time series as tidy tables"),
+    bids: bool = typer.Option(False, "--bids", help="also export the recorded skeletons and robot poses in the BIDS motion layout"),
 ) -> None:
-    """Write tidy tables (participants, trials, measures, logs, responses, events)."""
-    from study.export import export_study
+    """Write tidy tables (participants, trials, measures, logs, responses, events, scores) and,
+    optionally, every complete trial's time series (tidy, or in the BIDS motion layout)."""
+    from study.export import export_study, export_study_timeseries
 
     if fmt not in ("csv", "parquet"):
         _fail(f"--format: {fmt!r} is not one of csv, parquet", EXIT_INVALID)
     try:
         files = export_study(study_dir, to, fmt)  # type: ignore[arg-type]
+        skipped: list[str] = []
+        if timeseries or bids:
+            more, skipped = export_study_timeseries(study_dir, to, fmt, tidy=timeseries, bids=bids)  # type: ignore[arg-type]
+            files += more
     except StudyError as exc:
         _fail(str(exc))
     for f in files:
         typer.echo(str(f))
+    if skipped:
+        typer.echo(f"{len(skipped)} recording(s) left out of the BIDS export; first: {skipped[0]}", err=True)
 
 
 @app.command()

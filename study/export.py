@@ -34,3 +34,45 @@ def export_study(study_dir: Path, out_dir: Path, fmt: Literal["csv", "parquet"])
         return written
     finally:
         store.close()
+
+
+def export_study_timeseries(study_dir: Path, out_dir: Path, fmt: Literal["csv", "parquet"], tidy: bool = True,
+                            bids: bool = False) -> tuple[list[Path], list[str]]:
+    """Export the recording of every complete trial attempt.
+
+    Tidy tables go to ``out_dir/timeseries/<participant>/<recording name>.<fmt>``; the BIDS
+    motion layout to ``out_dir/bids/`` (one run per repetition; blocks after the first are
+    numbered on from the last repetition so runs never collide).
+
+    Returns:
+        (files written, one line per recording left out of the BIDS export and why).
+    """
+    from study.bids_motion import export_bids_motion, export_timeseries
+    from study.timeseries import RecordingError
+
+    store = open_store(study_dir)
+    try:
+        attempts = store.table("attempts")
+        trials = store.table("trials")
+        study_id = store.provenance().study_id
+    finally:
+        store.close()
+    done = attempts[(attempts["status"] == "complete") & attempts["recording"].notna()].merge(trials, on="trial_id", suffixes=("", "_trial"))
+    reps = int(trials["repetition"].max()) if len(trials) else 1
+    written: list[Path] = []
+    skipped: list[str] = []
+    for row in done.sort_values(["participant_id", "seq"]).itertuples():
+        source = Path(study_dir) / row.recording
+        if tidy:
+            result = export_timeseries(source, out_dir / "timeseries" / row.participant_id, format=fmt)
+            written += [result.timeseries, result.events]
+        if bids:
+            run = int(row.repetition) + (int(row.block) - 1) * reps
+            try:
+                result = export_bids_motion(source, out_dir / "bids", subject=row.participant_id, task=f"{study_id}{row.condition}", run=run)
+            except RecordingError as exc:  # e.g. a trial that recorded scalars only
+                skipped.append(f"BIDS: skipped {exc}")
+                continue
+            for files in result.tracking_systems.values():
+                written += [files.motion_tsv, files.channels_tsv, files.channels_json, files.motion_json]
+    return written, skipped

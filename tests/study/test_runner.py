@@ -126,7 +126,19 @@ def test_sigkill_mid_study_then_resume_equals_uninterrupted(tmp_path, scripted_t
     store.close()
     assert sessions["status"].tolist() == ["failed", "finished"]
     assert (attempts["status"] == "complete").sum() == 64
-    assert (attempts["status"] == "incomplete").sum() <= 1
+    # the kill landed inside a trial: its attempt is incomplete, its recording still reads,
+    # and the resume re-ran it into a new file without touching the finished ones
+    broken = attempts[attempts["status"] == "incomplete"]
+    assert len(broken) == 1
+    from study.timeseries import read_scalars, summarize
+
+    partial = out / broken["recording"].iloc[0]
+    assert partial.name.endswith("_a1.mcap") and not summarize(partial).complete
+    read_scalars(partial)  # the finished chunks decode
+    retry = attempts[(attempts["trial_id"] == broken["trial_id"].iloc[0]) & (attempts["attempt"] == 2)]
+    assert retry["status"].tolist() == ["complete"] and retry["recording"].iloc[0].endswith("_a2.mcap")
+    for rec in attempts.loc[attempts["status"] == "complete", "recording"]:
+        assert summarize(out / rec).complete
 
 
 def test_cli_refuses_unbuilt_apparatus(tmp_path, scripted_text, monkeypatch):
