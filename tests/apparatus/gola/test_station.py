@@ -1,0 +1,98 @@
+"""The simulated GOLA-HRC station: conditions, measures, determinism, and a short study."""
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from apparatus.gola.station import CAP_PARTS, GolaStation
+from apparatus.gola.station_spec import GolaConditionSettings, GolaSimSpec
+from apparatus.interface import NullRecorder, Subject, TrialSpec
+from apparatus.perception.lifter import Lifter, TemporalModel
+
+PLACEMENTS = ("fixed", "elbow_height", "worker_selected", "learnt")
+
+
+def _lifter() -> Lifter:
+    import torch
+
+    torch.manual_seed(0)
+    model = TemporalModel(filter_widths=(3, 3, 3), channels=32)
+    model.eval()
+    return Lifter(model)
+
+
+def _station(**kw) -> GolaStation:
+    spec = GolaSimSpec(kind="gola_sim", pictures="none", frames_per_cycle=9, **kw)
+    return GolaStation(spec, lifter=_lifter())
+
+
+def _run_all(station: GolaStation, subject: Subject, tmp: Path) -> dict[str, dict[str, float]]:
+    out: dict[str, dict[str, float]] = {}
+    station.enrol(subject, np.random.default_rng(1), tmp)
+    for i, placement in enumerate(PLACEMENTS):
+        settings = GolaConditionSettings(placement=placement)
+        prep = station.prepare(subject, placement, settings, np.random.default_rng(10 + i), tmp)
+        trial = station.run_trial(TrialSpec(subject, placement, settings, 1, i + 1), np.random.default_rng(20 + i), NullRecorder(), tmp)
+        out[placement] = {m.name: m.value for m in prep.measures + trial.measures}
+    return out
+
+
+@pytest.fixture(scope="module")
+def measured(tmp_path_factory):
+    station = _station(learner_input="true")
+    subject = Subject("P01", 0, "male", 1.85, 85.0, None)
+    result = _run_all(station, subject, tmp_path_factory.mktemp("gola"))
+    station.close()
+    return result
+
+
+def test_every_placement_gives_finite_measures_within_the_workspace(measured):
+    ws = GolaSimSpec(kind="gola_sim").workspace
+    for placement, values in measured.items():
+        for part in CAP_PARTS:
+            assert np.isfinite(values[f"cap_{part}_true"]), (placement, part)
+            assert np.isfinite(values[f"cap_{part}"]), (placement, part)
+        assert ws.height_min_m - 1e-6 <= values["board_height_m"] <= ws.height_max_m + 1e-6
+        assert ws.pitch_min_deg - 1e-6 <= values["board_pitch_deg"] <= ws.pitch_max_deg + 1e-6
+        assert 0.0 <= values["experience_discomfort"] <= 1.0
+        assert values["posture_feasible"] == 1.0
+    # the CAP total is the (equally weighted, linear) sum of its parts
+    for values in measured.values():
+        assert values["cap_true"] == pytest.approx(sum(values[f"cap_{p}_true"] for p in CAP_PARTS), abs=1e-9)
+
+
+def test_fixed_is_the_papers_pose_and_learnt_logs_iterations(measured):
+    assert measured["fixed"]["board_height_m"] == pytest.approx(1.055, abs=1e-3)
+    assert measured["fixed"]["board_pitch_deg"] == pytest.approx(0.0, abs=0.5)
+    assert measured["learnt"]["gola_iterations"] >= 1
+    assert measured["learnt"]["gola_cycles"] == 3 * measured["learnt"]["gola_iterations"]
+
+
+def test_worker_selected_beats_fixed_on_the_workers_own_discomfort(measured):
+    assert measured["worker_selected"]["worker_discomfort"] < measured["fixed"]["worker_discomfort"]
+
+
+def test_same_seed_same_outcomes_bit_for_bit(measured, tmp_path):
+    station = _station(learner_input="true")
+    again = _run_all(station, Subject("P01", 0, "male", 1.85, 85.0, None), tmp_path)
+    station.close()
+    assert again == measured
+
+
+def test_outcome_does_not_depend_on_what_ran_before(tmp_path):
+    """A resumed study prepares only unfinished conditions: each call must stand alone."""
+    subject = Subject("P02", 1, "female", 1.62, 60.0, None)
+    settings = GolaConditionSettings(placement="fixed")
+
+    def fixed_trial(warm_up: bool) -> list:
+        st = _station()
+        st.enrol(subject, np.random.default_rng(3), tmp_path)
+        if warm_up:
+            st.prepare(subject, "learnt", GolaConditionSettings(placement="learnt"), np.random.default_rng(4), tmp_path)
+        st.prepare(subject, "Fixed", settings, np.random.default_rng(5), tmp_path)
+        out = st.run_trial(TrialSpec(subject, "Fixed", settings, 1, 1), np.random.default_rng(6), NullRecorder(), tmp_path)
+        st.close()
+        return [(m.name, m.value) for m in out.measures]
+
+    assert fixed_trial(False) == fixed_trial(True)
