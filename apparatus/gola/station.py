@@ -32,6 +32,7 @@ from apparatus.body.anthropometry import BodyDimensions, dimensions
 from apparatus.body.kinematics import BodyPose, forward_kinematics
 from apparatus.ergonomics.cap import CapResult, cap_score
 from apparatus.ergonomics.skeleton import Joint
+from apparatus.errors import ApparatusError
 from apparatus.gola.board_ik import BoardIK, BoardIKResult
 from apparatus.gola.learner import run_gola
 from apparatus.gola.worker import (
@@ -50,6 +51,7 @@ from apparatus.perception.elbow import root_translation
 from apparatus.perception.lifter import Lifter, load_lifter
 
 CAP_PARTS = ("neck", "trunk", "upper_arm", "lower_arm", "knee")
+CAPTURE_ATTEMPTS = 5
 
 
 @dataclass(frozen=True)
@@ -91,11 +93,20 @@ class GolaStation:
         return BoardPose(tuple(face), tuple(rot[:, 2]))
 
     def perceive(self, joints_true: np.ndarray, rng: np.random.Generator) -> np.ndarray:
-        """Camera → detector error model → lifter: ``(T, 17, 3)`` estimated world joints [m]."""
+        """Camera → detector error model → lifter: ``(T, 17, 3)`` estimated world joints [m].
+
+        A clip in which the detector lost some joint in every frame cannot be lifted; like an
+        operator, the station then captures a new clip (at most ``CAPTURE_ATTEMPTS``).
+        """
         frames = np.repeat(self.camera.project(joints_true)[None], self.spec.frames_per_cycle, axis=0)
-        detections = corrupt(frames, self.spec.detector_noise, rng)
-        relative = self.lifter.lift(detections.keypoints_px, self.camera.width_px, self.camera.height_px)
-        keypoints = detections.keypoints_px
+        for _ in range(CAPTURE_ATTEMPTS):
+            detections = corrupt(frames, self.spec.detector_noise, rng)
+            keypoints = detections.keypoints_px
+            if not detections.dropped.all(axis=0).any():
+                break
+        else:
+            raise ApparatusError(f"the detector lost a joint in every frame of {CAPTURE_ATTEMPTS} clips in a row; check detector_noise")
+        relative = self.lifter.lift(keypoints, self.camera.width_px, self.camera.height_px)
         root = root_translation(relative, np.where(np.isfinite(keypoints), keypoints, np.nan), self.camera.intrinsics)
         return self.camera.to_world(relative + root[:, None, :])
 

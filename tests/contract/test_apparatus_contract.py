@@ -1,0 +1,154 @@
+"""One contract suite over every apparatus adapter the CLI can build.
+
+Whatever the adapter (scripted, simulated GOLA-HRC station, simulated co-carrying
+station), the study runner relies on the same promises: it satisfies the Apparatus
+protocol; measures are finite, named in snake_case and carry units; time series handed to
+the recorder have the documented shapes; and every call is a pure function of its
+arguments and generator (two fresh instances agree bit for bit, and a trial does not
+depend on which trials ran before it) — which is what makes resume exact.
+"""
+
+from __future__ import annotations
+
+import re
+from collections.abc import Callable
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from apparatus.interface import Apparatus, ConditionSettings, Measure, Subject, TrialSpec
+
+SNAKE = re.compile(r"^[a-z][a-z0-9_]*$")
+
+
+class CheckingRecorder:
+    """A Recorder that checks every call against the documented shapes and units."""
+
+    def __init__(self):
+        self.calls = 0
+
+    def _t(self, t):
+        assert np.isfinite(t) and t >= 0.0
+        self.calls += 1
+
+    def scalars(self, t, values):
+        self._t(t)
+        assert values and all(SNAKE.match(k) for k in values), values.keys()
+        assert all(isinstance(v, float) for v in values.values())
+
+    def skeleton(self, name, t, joints):
+        self._t(t)
+        assert np.asarray(joints).shape == (17, 3) and np.isfinite(joints).all()
+
+    def transform(self, parent, child, t, translation, quaternion_wxyz):
+        self._t(t)
+        assert np.asarray(translation).shape == (3,)
+        assert abs(np.linalg.norm(quaternion_wxyz) - 1.0) < 1e-6
+
+    def wrench(self, name, t, force, torque):
+        self._t(t)
+        assert np.asarray(force).shape == (3,) and np.asarray(torque).shape == (3,)
+
+    def event(self, t, text):
+        self._t(t)
+        assert isinstance(text, str) and text
+
+
+def _scripted() -> tuple[Apparatus, list[tuple[str, ConditionSettings]]]:
+    from apparatus.scripted import ScriptedApparatus, ScriptedConditionSettings, ScriptedSpec
+
+    spec = ScriptedSpec(kind="scripted", samples_per_trial=5)
+    return ScriptedApparatus(spec), [("A", ScriptedConditionSettings(level=1.0)), ("B", ScriptedConditionSettings(level=2.0))]
+
+
+def _gola() -> tuple[Apparatus, list[tuple[str, ConditionSettings]]]:
+    import torch
+
+    from apparatus.gola.station import GolaStation
+    from apparatus.gola.station_spec import GolaConditionSettings, GolaSimSpec
+    from apparatus.perception.lifter import Lifter, TemporalModel
+
+    torch.manual_seed(0)
+    model = TemporalModel(filter_widths=(3, 3, 3), channels=32)
+    model.eval()
+    spec = GolaSimSpec(kind="gola_sim", pictures="none", frames_per_cycle=9)
+    conds = [(p, GolaConditionSettings(placement=p)) for p in ("fixed", "elbow_height", "worker_selected", "learnt")]
+    return GolaStation(spec, lifter=Lifter(model)), conds
+
+
+ADAPTERS: dict[str, Callable[[], tuple[Apparatus, list[tuple[str, ConditionSettings]]]]] = {
+    "scripted": _scripted,
+    "gola_sim": _gola,
+}
+
+SUBJECT = Subject("C01", 2, "female", 1.66, 62.0, 0.52)
+
+
+def _session(factory, tmp: Path, order: list[int] | None = None) -> dict:
+    apparatus, conditions = factory()
+    recorder = CheckingRecorder()
+    out: dict = {"enrol": apparatus.enrol(SUBJECT, np.random.default_rng(7), tmp).attributes}
+    picks = order if order is not None else list(range(len(conditions)))
+    for i in picks:
+        name, settings = conditions[i]
+        prep = apparatus.prepare(SUBJECT, name, settings, np.random.default_rng(100 + i), tmp)
+        for rep in (1, 2):
+            trial = apparatus.run_trial(TrialSpec(SUBJECT, name, settings, rep, i + 1), np.random.default_rng(1000 + 10 * i + rep), recorder, tmp)
+            out[(name, rep)] = trial.measures
+        out[(name, "prep")] = prep.measures
+    apparatus.close()
+    apparatus.close()  # closing twice is harmless
+    out["recorder_calls"] = recorder.calls
+    return out
+
+
+@pytest.fixture(scope="module", params=sorted(ADAPTERS))
+def adapter(request, tmp_path_factory):
+    factory = ADAPTERS[request.param]
+    return factory, _session(factory, tmp_path_factory.mktemp(request.param))
+
+
+def test_satisfies_the_protocol(adapter):
+    factory, _ = adapter
+    apparatus, _ = factory()
+    assert isinstance(apparatus, Apparatus)
+    apparatus.close()
+
+
+def test_measures_are_finite_named_and_have_units(adapter):
+    _, session = adapter
+    for key, measures in session.items():
+        if not isinstance(key, tuple):
+            continue
+        for m in measures:
+            assert isinstance(m, Measure)
+            assert SNAKE.match(m.name), m.name
+            assert m.unit, m.name
+            assert isinstance(m.value, float) and np.isfinite(m.value), (key, m)
+        names = [m.name for m in measures]
+        assert len(names) == len(set(names)), f"duplicate measure names in {key}"
+
+
+def test_attributes_are_plain_values(adapter):
+    _, session = adapter
+    assert all(isinstance(v, (float, str)) for v in session["enrol"].values())
+
+
+def test_two_fresh_instances_agree_bit_for_bit(adapter, tmp_path):
+    factory, session = adapter
+    assert _session(factory, tmp_path) == session
+
+
+def test_trials_do_not_depend_on_what_ran_before(adapter, tmp_path):
+    factory, session = adapter
+    n = sum(1 for k in session if isinstance(k, tuple) and k[1] == "prep")
+    reversed_session = _session(factory, tmp_path, order=list(reversed(range(n))))
+    for key, measures in session.items():
+        if isinstance(key, tuple):
+            assert reversed_session[key] == measures, key
+
+
+def test_records_time_series(adapter):
+    _, session = adapter
+    assert session["recorder_calls"] > 0
