@@ -46,7 +46,13 @@ def _gola_sim(spec: ApparatusSpec) -> Apparatus:
     return GolaStation(spec)  # type: ignore[arg-type]
 
 
-BUILDERS: dict[str, Callable[[ApparatusSpec], Apparatus]] = {"scripted": _scripted, "gola_sim": _gola_sim}
+def _cocarrying_sim(spec: ApparatusSpec) -> Apparatus:
+    from apparatus.cocarrying.station import CoCarryingStation
+
+    return CoCarryingStation(spec)  # type: ignore[arg-type]
+
+
+BUILDERS: dict[str, Callable[[ApparatusSpec], Apparatus]] = {"scripted": _scripted, "gola_sim": _gola_sim, "cocarrying_sim": _cocarrying_sim}
 """apparatus kind -> constructor. Kinds whose parameters validate but have no entry here
 are not built yet: ``run`` refuses them in one line rather than faking data."""
 

@@ -1,0 +1,70 @@
+# Ergo-interactive LfD (seed 001): a mobile manipulator learns a co-carrying skill from one
+# demonstration (Riemannian DMP) and adapts it online with an admittance controller fed by
+# interaction and ergonomic forces, tracked by a whole-body QP at 500 Hz. Values are the
+# paper's (section III-C) unless marked otherwise.
+schema_version: 1
+study:
+  id: ergo_interactive
+  title: "Ergo-interactive co-carrying via learning from demonstration (simulated)"
+  description: >
+    Six virtual partners carry a box with a simulated mobile manipulator three times: with a
+    non-adaptive robot (NA), with the ergo-interactive behaviour (EIB), and with it in a
+    cluttered course (EIB-C); NASA-TLX after each trial.
+  reference: "An Ergo-Interactive Framework for Human-Robot Collaboration Via Learning From Demonstration (seed 001)"
+seed: 10001
+design:
+  counterbalancing: fixed          # "In the first trial (NA) ... second (EIB) ... third (EIB-C)"
+  repetitions: 1
+conditions:
+  - name: NA
+    description: non-adaptive robot; the learned trajectory only
+    settings: {mode: NA}
+  - name: EIB
+    description: ergo-interactive behaviour (ergonomic and interaction forces through the admittance)
+    settings: {mode: EIB}
+  - name: EIB-C
+    description: EIB with obstacles 2 and 3 blocking the base; the partner pulls and lifts
+    settings: {mode: EIB-C}
+instruments:
+  after_each_condition: [nasa_tlx]
+participants:
+  kind: simulated
+  count: 6
+  height_m: {mean: 1.70, sd: 0.18, min: 1.45, max: 2.00}
+  arm_length_m: {mean: 0.54, sd: 0.09, min: 0.40, max: 0.70}
+apparatus:
+  kind: cocarrying_sim
+  dmp:                       # alpha_c = 4 beta_c = 50, alpha_r = 4 beta_r = 50, 100 RBFs, tau = 5
+    n_basis: 100
+    alpha_c: 50
+    beta_c: 12.5
+    alpha_r: 50
+    beta_r: 12.5
+    tau: 5.0
+  ergonomic_index:           # REBA-based limits and desired angles [back, shoulder, elbow]
+    q_max_deg: [90, 180, 180]
+    q_d_deg: [0, 0, 80]
+  ergonomic_force:           # gamma_thr 0.1, ||e||_thr 0.4 m, K_e = 100 I, F_c = 30
+    gamma_threshold: 0.1
+    error_threshold_m: 0.4
+    stiffness_n_per_m: [100, 100, 100]
+    saturation_force_n: [30, 30, 30]
+  admittance:                # K_d = 200 I, D_d = 2 sqrt(200) I, no adjustment in the last 30 %
+    stiffness_n_per_m: [200, 200, 200]
+    freeze_fraction: 0.3
+analyses:
+  - kind: paired_vs_reference
+    title: Ergonomic index gamma_max against NA (seed 001 Fig. 11, EI)
+    measures: [gamma_max]
+    reference: NA
+  - kind: instrument_scores
+    title: NASA-TLX subscales against NA (seed 001 Fig. 11)
+    instrument: nasa_tlx
+    test: paired_vs_reference
+    reference: NA
+  - kind: participant_measures
+    title: DMP reachability and similarity (seed 001 section III-D)
+    measures: [dmp_repro_reach_x_mm, dmp_repro_reach_y_mm, dmp_repro_reach_z_mm, dmp_repro_angle_error_deg, dmp_repro_axis_error_deg, dmp_repro_similarity_min, dmp_gen_mean_reach_x_mm, dmp_gen_mean_reach_y_mm, dmp_gen_mean_reach_z_mm, dmp_gen_mean_similarity_min]
+  - kind: trial_timeseries
+    title: Joint angles, gamma, ||e|| and forces over one trial (seed 001 Figs. 9-10)
+    channels: [q1_h, q2_h, q3_h, gamma_max, e_norm, f_ergo_x, f_inter_x, f_inter_z]
