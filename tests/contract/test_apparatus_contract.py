@@ -77,9 +77,18 @@ def _gola() -> tuple[Apparatus, list[tuple[str, ConditionSettings]]]:
     return GolaStation(spec, lifter=Lifter(model)), conds
 
 
+def _cocarrying() -> tuple[Apparatus, list[tuple[str, ConditionSettings]]]:
+    from apparatus.cocarrying.station import CoCarryingConditionSettings, CoCarryingSimSpec, CoCarryingStation
+
+    spec = CoCarryingSimSpec(kind="cocarrying_sim", trial_duration_s=1.0)
+    conds = [(m, CoCarryingConditionSettings(mode=m)) for m in ("NA", "EIB", "EIB-C")]
+    return CoCarryingStation(spec), conds
+
+
 ADAPTERS: dict[str, Callable[[], tuple[Apparatus, list[tuple[str, ConditionSettings]]]]] = {
     "scripted": _scripted,
     "gola_sim": _gola,
+    "cocarrying_sim": _cocarrying,
 }
 
 SUBJECT = Subject("C01", 2, "female", 1.66, 62.0, 0.52)
