@@ -185,13 +185,17 @@ def load_protocol(path: str | Path) -> LoadedProtocol:
         ProtocolError: with one line per problem.
     """
     path = Path(path)
+    return load_protocol_text(read_text(path, ProtocolError), path)
+
+
+def read_text(path: Path, error: type[ProtocolError], missing: str = "no such file") -> str:
+    """The UTF-8 text of ``path``; a missing or unreadable file raises ``error`` with one line."""
     try:
-        text = path.read_text(encoding="utf-8")
+        return path.read_text(encoding="utf-8")
     except FileNotFoundError:
-        raise ProtocolError([f"{path}: no such file"]) from None
+        raise error([f"{path}: {missing}"]) from None
     except (OSError, UnicodeDecodeError) as exc:
-        raise ProtocolError([f"{path}: cannot read: {exc}"]) from None
-    return load_protocol_text(text, path)
+        raise error([f"{path}: cannot read: {exc}"]) from None
 
 
 def load_protocol_text(text: str, path: Path) -> LoadedProtocol:

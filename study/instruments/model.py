@@ -382,11 +382,7 @@ def load_instrument(path: str | Path) -> Instrument:
     Raises:
         InstrumentError: if the file is missing, unreadable or invalid.
     """
+    from study.loading import read_text
+
     path = Path(path)
-    try:
-        text = path.read_text(encoding="utf-8")
-    except FileNotFoundError:
-        raise InstrumentError([f"{path}: no such instrument file"]) from None
-    except (OSError, UnicodeDecodeError) as exc:
-        raise InstrumentError([f"{path}: cannot read: {exc}"]) from None
-    return parse_instrument(text, path)
+    return parse_instrument(read_text(path, InstrumentError, missing="no such instrument file"), path)
