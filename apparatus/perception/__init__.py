@@ -1,0 +1,24 @@
+"""Perception: camera model, 2D-detector error model, VideoPose3D-style 3D pose lifter.
+
+Modules, one concept each:
+
+* :mod:`~apparatus.perception.camera` — pinhole camera (intrinsics, extrinsics, projection).
+* :mod:`~apparatus.perception.detector_noise` — how a 2D keypoint detector errs.
+* :mod:`~apparatus.perception.lifter` — the temporal dilated-convolution lifting network
+  and its checkpoint format.
+* :mod:`~apparatus.perception.synthetic` — 2D->3D training pairs from simulated workers.
+* :mod:`~apparatus.perception.train` — the training loop.
+* :mod:`~apparatus.perception.evaluate` — MPJPE, P-MPJPE and the resulting angle/CAP error.
+* :mod:`~apparatus.perception.video` — the real-camera path (OpenCV frames -> 2D detector
+  -> lifter -> skeleton frames).
+* :mod:`~apparatus.perception.elbow` — estimated right-elbow height in the robot frame.
+"""
+
+from apparatus.errors import ApparatusError
+
+
+class PerceptionError(ApparatusError):
+    """Raised by the perception package on bad input, missing files or untrusted checkpoints."""
+
+
+__all__ = ["PerceptionError"]

@@ -1,0 +1,223 @@
+"""How a 2D keypoint detector errs: the error model put on projected true joints.
+
+A detector's keypoints differ from the true projections in four ways, each modelled here
+and each switched off by a zero parameter:
+
+1. **Jitter**: independent Gaussian noise per joint, axis and frame (std ``white_sigma_px``).
+2. **Drift**: a temporally correlated offset per joint and axis, an AR(1) process
+   ``d[t] = a d[t-1] + sqrt(1 - a^2) drift_sigma_px e[t]`` with ``e ~ N(0, 1)``, started from
+   its stationary law ``d[0] ~ N(0, drift_sigma_px^2)``, so its lag-k autocorrelation is
+   ``a^k`` and its variance is ``drift_sigma_px^2`` at every frame. It stands for the slowly
+   varying bias of a detector on one person in one pose (clothes, lighting, viewpoint).
+3. **Left/right swaps**: for each of the six (right, left) pairs, episodes during which
+   the detector reports each side at the other side's position. Episodes start with
+   probability ``swap_start_probability`` per pair and frame and last a geometric number of
+   frames with mean ``swap_mean_frames``.
+4. **Dropped joints**: episodes, started and ended the same way, during which the detector
+   loses a joint; it then reports the joint's last reported position (``dropped_value =
+   "hold"``, a tracker's behaviour) or NaN (``"nan"``) for the caller to handle.
+
+Per-joint scales multiply both jitter and drift. The default doubles them for the
+neck/nose joint: seed 000 reports that the vision model "could be less precise on
+worker's neck angle when the hair blocks the view of their neck".
+
+The default magnitudes are assumptions, not measurements: seed 000 does not report its
+2D error. Together they give a mean Euclidean error of about 8.6 px per joint (swaps
+included) at the default camera, where one pixel spans about 2.6 mm of a worker 3 m away:
+of the size of off-the-shelf detectors on Human3.6M. They are protocol parameters.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Literal, get_args
+
+import numpy as np
+from pydantic import Field
+from scipy.signal import lfilter
+
+from apparatus.ergonomics.skeleton import JOINTS, MIRROR_PAIRS, N_JOINTS
+from apparatus.interface import Params
+from apparatus.perception import PerceptionError
+
+JointName = Literal[
+    "pelvis",
+    "right_hip",
+    "right_knee",
+    "right_foot",
+    "left_hip",
+    "left_knee",
+    "left_foot",
+    "spine",
+    "thorax",
+    "neck",
+    "head",
+    "left_shoulder",
+    "left_elbow",
+    "left_wrist",
+    "right_shoulder",
+    "right_elbow",
+    "right_wrist",
+]
+
+if get_args(JointName) != JOINTS:  # keep the Literal in step with the skeleton
+    raise PerceptionError("detector_noise.JointName is out of step with skeleton.JOINTS")
+
+
+class DetectorNoiseParams(Params):
+    """Parameters of the 2D-detector error model (all in pixels of the camera image)."""
+
+    white_sigma_px: float = Field(4.0, ge=0.0, le=200.0, description="std of per-frame jitter, per axis [px]")
+    drift_sigma_px: float = Field(4.0, ge=0.0, le=200.0, description="stationary std of the AR(1) drift, per axis [px]")
+    drift_ar_coefficient: float = Field(
+        0.95, ge=0.0, lt=1.0, description="AR(1) coefficient of the drift from one frame to the next [1]"
+    )
+    joint_sigma_scale: dict[JointName, float] = Field(
+        default_factory=lambda: {"neck": 2.0},
+        description="per-joint multiplier on jitter and drift (joints not named: 1) [1]",
+    )
+    swap_start_probability: float = Field(
+        0.002, ge=0.0, le=1.0, description="probability per left/right pair and frame that a swap episode starts [1]"
+    )
+    swap_mean_frames: float = Field(5.0, ge=1.0, le=1e4, description="mean length of a swap episode [frames]")
+    dropout_start_probability: float = Field(
+        0.002, ge=0.0, le=1.0, description="probability per joint and frame that a dropout episode starts [1]"
+    )
+    dropout_mean_frames: float = Field(5.0, ge=1.0, le=1e4, description="mean length of a dropout episode [frames]")
+    dropped_value: Literal["hold", "nan"] = Field(
+        "hold", description="what a dropped joint reports: its last reported position, or NaN"
+    )
+
+    def joint_scales(self) -> np.ndarray:
+        """The ``(17,)`` per-joint sigma multipliers in :data:`JOINTS` order."""
+        scales = np.ones(N_JOINTS)
+        for name, value in self.joint_sigma_scale.items():
+            if value < 0.0:
+                raise PerceptionError(f"joint_sigma_scale[{name!r}] must be >= 0, got {value}")
+            scales[JOINTS.index(name)] = value
+        return scales
+
+
+@dataclass(frozen=True)
+class Detections:
+    """Keypoints as the modelled detector reports them.
+
+    Attributes:
+        keypoints_px: ``(..., T, 17, 2)`` reported pixel positions (NaN where dropped and
+            ``dropped_value == "nan"``).
+        dropped: ``(..., T, 17)`` True where the detector lost the joint.
+        swapped: ``(..., T, 6)`` True where the pair ``MIRROR_PAIRS[k]`` was reported swapped.
+    """
+
+    keypoints_px: np.ndarray
+    dropped: np.ndarray
+    swapped: np.ndarray
+
+
+def ar1_drift(shape: tuple[int, ...], sigma: np.ndarray | float, coefficient: float, rng: np.random.Generator, axis: int) -> np.ndarray:
+    """Stationary AR(1) noise with the given per-element std, correlated along ``axis``.
+
+    Args:
+        shape: output shape.
+        sigma: stationary std, broadcast against ``shape``.
+        coefficient: AR coefficient ``a`` in ``[0, 1)``.
+        rng: source of the innovations.
+        axis: the time axis.
+
+    Returns:
+        Array of ``shape`` with ``Var = sigma^2`` and lag-1 autocorrelation ``a`` along ``axis``.
+    """
+    if not 0.0 <= coefficient < 1.0:
+        raise PerceptionError(f"ar1_drift: coefficient must be in [0, 1), got {coefficient}")
+    innovations = rng.standard_normal(shape)
+    scale = np.ones(shape[axis])
+    scale[1:] = np.sqrt(1.0 - coefficient**2)
+    shape_t = [1] * len(shape)
+    shape_t[axis] = shape[axis]
+    innovations *= scale.reshape(shape_t)
+    unit = lfilter([1.0], [1.0, -coefficient], innovations, axis=axis)
+    return unit * sigma
+
+
+def _episodes(shape: tuple[int, ...], start_probability: float, mean_frames: float, rng: np.random.Generator) -> np.ndarray:
+    """Boolean ``shape`` mask of on/off episodes along axis -2 (time), one chain per other index.
+
+    ``shape`` is ``(..., T, K)``: each of the K chains starts an episode with
+    ``start_probability`` per frame and ends it with probability ``1 / mean_frames`` per frame.
+    """
+    uniforms = rng.random(shape)
+    on = np.zeros(shape, dtype=bool)
+    if start_probability == 0.0:
+        return on
+    end_probability = 1.0 / mean_frames
+    state = np.zeros(shape[:-2] + shape[-1:], dtype=bool)
+    for t in range(shape[-2]):
+        u = uniforms[..., t, :]
+        state = np.where(state, u >= end_probability, u < start_probability)
+        on[..., t, :] = state
+    return on
+
+
+def hold_last_valid(keypoints: np.ndarray) -> np.ndarray:
+    """Fill NaN keypoints with the joint's last valid position (the next one at the start).
+
+    Args:
+        keypoints: ``(..., T, J, D)`` positions, NaN where missing.
+
+    Returns:
+        Same shape; a joint missing in every frame stays NaN.
+    """
+    arr = np.array(keypoints, dtype=float, copy=True)
+    if arr.ndim < 3:
+        raise PerceptionError(f"hold_last_valid: expected (..., T, J, D), got shape {arr.shape}")
+    valid = ~np.isnan(arr).any(axis=-1)  # (..., T, J)
+    t_count = arr.shape[-3]
+    index = np.where(valid, np.arange(t_count)[:, None], -1)
+    forward = np.maximum.accumulate(index, axis=-2)
+    first_valid = np.where(valid, np.arange(t_count)[:, None], t_count)
+    first_valid = np.flip(np.minimum.accumulate(np.flip(first_valid, axis=-2), axis=-2), axis=-2)
+    source = np.where(forward >= 0, forward, first_valid)
+    missing = source >= t_count
+    source = np.where(missing, 0, source)
+    filled = np.take_along_axis(arr, source[..., None], axis=-3)
+    filled[missing] = np.nan
+    return filled
+
+
+def corrupt(keypoints_px: np.ndarray, params: DetectorNoiseParams, rng: np.random.Generator) -> Detections:
+    """Apply the detector error model to true 2D keypoint sequences.
+
+    Args:
+        keypoints_px: ``(..., T, 17, 2)`` true projections [px], time along axis -3.
+        params: the error model.
+        rng: the only source of randomness (same state, same output bit for bit).
+
+    Returns:
+        :class:`Detections` of the same leading shape.
+    """
+    true = np.asarray(keypoints_px, dtype=float)
+    if true.ndim < 3 or true.shape[-2:] != (N_JOINTS, 2):
+        raise PerceptionError(f"corrupt: expected keypoints of shape (..., T, 17, 2), got {true.shape}")
+    lead, t_count = true.shape[:-3], true.shape[-3]
+    pairs = np.array(MIRROR_PAIRS)
+
+    swapped = _episodes(lead + (t_count, len(MIRROR_PAIRS)), params.swap_start_probability, params.swap_mean_frames, rng)
+    reported = true.copy()
+    for k, (right, left) in enumerate(pairs):
+        mask = swapped[..., k, None]
+        reported[..., right, :] = np.where(mask, true[..., left, :], true[..., right, :])
+        reported[..., left, :] = np.where(mask, true[..., right, :], true[..., left, :])
+
+    scales = params.joint_scales()[:, None]  # (17, 1): broadcast over the two axes
+    reported += rng.standard_normal(true.shape) * (params.white_sigma_px * scales)
+    if params.drift_sigma_px > 0.0:
+        reported += ar1_drift(true.shape, params.drift_sigma_px * scales, params.drift_ar_coefficient, rng, axis=true.ndim - 3)
+
+    dropped = _episodes(lead + (t_count, N_JOINTS), params.dropout_start_probability, params.dropout_mean_frames, rng)
+    reported[dropped] = np.nan
+    if params.dropped_value == "hold":
+        reported = hold_last_valid(reported)
+    return Detections(keypoints_px=reported, dropped=dropped, swapped=swapped)
+
+
+__all__ = ["Detections", "DetectorNoiseParams", "JointName", "ar1_drift", "corrupt", "hold_last_valid"]
