@@ -21,12 +21,13 @@ Arrays of joints have shape ``(..., 17, 3)`` in metres, in the order of :data:`J
 from __future__ import annotations
 
 from enum import IntEnum
+from typing import Literal, get_args
 
 import numpy as np
 
 from apparatus.errors import ApparatusError
 
-JOINTS: tuple[str, ...] = (
+JointName = Literal[
     "pelvis",
     "right_hip",
     "right_knee",
@@ -44,7 +45,10 @@ JOINTS: tuple[str, ...] = (
     "right_shoulder",
     "right_elbow",
     "right_wrist",
-)
+]
+"""A joint's name, as a type (for parameter models keyed by joint)."""
+
+JOINTS: tuple[str, ...] = get_args(JointName)
 """Joint names in Human3.6M / VideoPose3D order (index 9 is VideoPose3D's "Neck/Nose")."""
 
 PARENTS: tuple[int, ...] = (-1, 0, 1, 2, 0, 4, 5, 0, 7, 8, 9, 8, 11, 12, 8, 14, 15)

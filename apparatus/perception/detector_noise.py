@@ -30,38 +30,15 @@ of the size of off-the-shelf detectors on Human3.6M. They are protocol parameter
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Literal, get_args
+from typing import Literal
 
 import numpy as np
 from pydantic import Field
 from scipy.signal import lfilter
 
-from apparatus.ergonomics.skeleton import JOINTS, MIRROR_PAIRS, N_JOINTS
+from apparatus.ergonomics.skeleton import JOINTS, MIRROR_PAIRS, N_JOINTS, JointName
 from apparatus.interface import Params
 from apparatus.perception import PerceptionError
-
-JointName = Literal[
-    "pelvis",
-    "right_hip",
-    "right_knee",
-    "right_foot",
-    "left_hip",
-    "left_knee",
-    "left_foot",
-    "spine",
-    "thorax",
-    "neck",
-    "head",
-    "left_shoulder",
-    "left_elbow",
-    "left_wrist",
-    "right_shoulder",
-    "right_elbow",
-    "right_wrist",
-]
-
-if get_args(JointName) != JOINTS:  # keep the Literal in step with the skeleton
-    raise PerceptionError("detector_noise.JointName is out of step with skeleton.JOINTS")
 
 
 class DetectorNoiseParams(Params):
