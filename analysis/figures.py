@@ -113,6 +113,25 @@ def learning_curves(log: pd.DataFrame, y: Sequence[str], snapshots: Sequence[Pat
     return _png(fig)
 
 
+def log_panels(frame: pd.DataFrame, x: str, panels: dict[str, Sequence[str]]) -> bytes:
+    """One panel per entry of ``panels`` (title -> columns of ``frame``), each column against ``x``."""
+    n = len(panels)
+    cols = min(n, 2)
+    rows = int(np.ceil(n / cols))
+    fig, axes = plt.subplots(rows, cols, figsize=(5.2 * cols, 2.8 * rows), squeeze=False)
+    for ax, (title, fields) in zip(axes.flat, panels.items()):
+        for j, name in enumerate(fields):
+            style = "--" if j == 0 else "-"
+            ax.plot(frame[x], frame[name], style, color=PALETTE[j % len(PALETTE)], lw=1.2, label=name)
+        ax.set_title(title, fontsize=9)
+        ax.set_xlabel(x, fontsize=8)
+        ax.legend(fontsize=7)
+    for ax in list(axes.flat)[n:]:
+        ax.axis("off")
+    fig.tight_layout()
+    return _png(fig)
+
+
 def timeseries(series: dict[str, pd.DataFrame], channels: Sequence[str]) -> bytes:
     """Channels (rows) over time for each trial (colour): ``series`` maps a label to a frame
     with columns t [s], channel, value."""

@@ -18,6 +18,7 @@ _TESTS = {
     "participant_measures": "descriptive statistics",
     "learning_curves": "learning curves of the per-iteration log",
     "trial_timeseries": "recorded time series of one participant's trials",
+    "log_curves": "curves of a per-step log",
 }
 
 

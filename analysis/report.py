@@ -25,13 +25,14 @@ from analysis.comparisons import AnalysisResult, between_conditions, paired_vs_r
 from analysis.errors import AnalysisError
 from analysis.methods import methods_paragraphs
 from analysis.study_data import StudyData, load_study
-from analysis.traces import learning_curves, trial_timeseries
+from analysis.traces import learning_curves, log_curves, trial_timeseries
 
 RUNNERS: dict[str, Callable[[StudyData, Any], AnalysisResult]] = {
     "between_conditions": between_conditions,
     "paired_vs_reference": paired_vs_reference,
     "participant_measures": participant_measures,
     "learning_curves": learning_curves,
+    "log_curves": log_curves,
     "trial_timeseries": trial_timeseries,
 }
 

@@ -12,7 +12,7 @@ from analysis.comparisons import AnalysisResult
 from analysis.errors import AnalysisError
 from analysis.study_data import StudyData
 from analysis.summary import describe
-from study.analyses import LearningCurves, TrialTimeSeries
+from study.analyses import LearningCurves, LogCurves, TrialTimeSeries
 
 
 def learning_curves(data: StudyData, spec: LearningCurves) -> AnalysisResult:
@@ -41,6 +41,27 @@ def learning_curves(data: StudyData, spec: LearningCurves) -> AnalysisResult:
     result.figures[f"{', '.join(spec.y)} against iteration, every participant (first participant highlighted)"] = figures.learning_curves(
         log, spec.y, pictures, picture_steps)
     result.data["log"] = log
+    return result
+
+
+def log_curves(data: StudyData, spec: LogCurves) -> AnalysisResult:
+    """Draw panels of a log's fields against one field (one participant's log)."""
+    result = AnalysisResult(spec.title, spec.kind)
+    log = data.logs[data.logs["log"] == spec.log]
+    if log.empty:
+        raise AnalysisError(f"log {spec.log!r}: nothing is stored")
+    participant = spec.participant or sorted(log["participant_id"].unique())[0]
+    mine = log[log["participant_id"] == participant]
+    first_condition = mine["condition"].dropna().iloc[0] if mine["condition"].notna().any() else None
+    if first_condition is not None:
+        mine = mine[mine["condition"] == first_condition]
+    wide = mine.pivot(index="step", columns="field", values="value").sort_index()
+    needed = {spec.x, *(f for fields in spec.panels.values() for f in fields)}
+    missing = sorted(needed - set(wide.columns))
+    if missing:
+        raise AnalysisError(f"log {spec.log!r} has no field(s) {', '.join(missing)} (fields: {', '.join(sorted(wide.columns))})")
+    result.figures[f"{spec.title}: {participant}"] = figures.log_panels(wide.reset_index(), spec.x, spec.panels)
+    result.data["log"] = wide
     return result
 
 

@@ -162,7 +162,7 @@ def main() -> None:
     spec = CoCarryingSimSpec(kind="cocarrying_sim", orientation=args.orientation)
     built = time.perf_counter()
     station = CoCarryingStation(spec)
-    dmp_measures = {m.name: m.value for m in evaluate_dmp(spec)}
+    dmp_measures = {m.name: m.value for m in evaluate_dmp(spec)[0]}
     print(f"station built and DMP learned/evaluated in {time.perf_counter() - built:.2f} s; orientation {args.orientation}")
 
     gc.collect()

@@ -68,3 +68,12 @@ analyses:
   - kind: trial_timeseries
     title: Joint angles, gamma, ||e|| and forces over one trial (seed 001 Figs. 9-10)
     channels: [q1_h, q2_h, q3_h, gamma_max, e_norm, f_ergo_x, f_inter_x, f_inter_z]
+  - kind: log_curves
+    title: Demonstrated, reproduced and generalised DMP curves (seed 001 Fig. 7)
+    log: dmp_curves
+    x: t_s
+    panels:
+      "x [m]": [demo_x_m, repro_x_m, gen1_x_m, gen2_x_m, gen3_x_m]
+      "y [m]": [demo_y_m, repro_y_m, gen1_y_m, gen2_y_m, gen3_y_m]
+      "z [m]": [demo_z_m, repro_z_m, gen1_z_m, gen2_z_m, gen3_z_m]
+      "angle-quaternion [deg]": [demo_angle_deg, repro_angle_deg, gen1_angle_deg, gen2_angle_deg, gen3_angle_deg]

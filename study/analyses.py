@@ -73,6 +73,18 @@ class LearningCurves(_Model):
     snapshots: bool = Field(True, description="show the posture pictures the apparatus saved, if any")
 
 
+class LogCurves(_Model):
+    """Fields of a per-step log against one of its fields, in panels (e.g. the demonstrated,
+    reproduced and generalised DMP curves of seed 001 Fig. 7)."""
+
+    kind: Literal["log_curves"]
+    title: str
+    log: str = Field(pattern=_MEASURE)
+    x: str = Field(pattern=_MEASURE, description="the field on the horizontal axis, e.g. t_s")
+    panels: dict[str, tuple[Annotated[str, Field(pattern=_MEASURE)], ...]] = Field(min_length=1, description="panel title -> fields drawn in it")
+    participant: str | None = Field(None, description="whose log; default the first participant that has it")
+
+
 class TrialTimeSeries(_Model):
     """Recorded channels over one trial per condition for one participant (seed 001 Figs. 9-10)."""
 
@@ -84,6 +96,6 @@ class TrialTimeSeries(_Model):
 
 
 AnalysisSpec = Annotated[
-    Union[BetweenConditions, PairedVsReference, InstrumentScores, ParticipantMeasures, LearningCurves, TrialTimeSeries],
+    Union[BetweenConditions, PairedVsReference, InstrumentScores, ParticipantMeasures, LearningCurves, LogCurves, TrialTimeSeries],
     Field(discriminator="kind"),
 ]

@@ -260,13 +260,21 @@ def target_goal(dmp: RiemannianDmp, targets: TargetParams, name: str) -> tuple[n
     return demo.goal_position + np.asarray(gen.goal_offset_m), _rotate_wxyz(gen.goal_rotation_deg, goal_q)
 
 
-def evaluate_dmp(spec: CoCarryingSimSpec) -> tuple[Measure, ...]:
+DMP_CURVE_RATE_HZ = 10.0
+"""Sampling rate of the stored ``dmp_curves`` log (seed 001 Fig. 7) [Hz]."""
+
+
+def evaluate_dmp(spec: CoCarryingSimSpec) -> tuple[tuple[Measure, ...], tuple[LogRow, ...]]:
     """Reachability and similarity of the reproduction and Gen1-3 (seed Fig. 7), cached per process.
 
     Measures ``dmp_<target>_reach_{x,y,z}_mm``, ``dmp_<target>_angle_error_deg``,
     ``dmp_<target>_axis_error_deg``, ``dmp_<target>_similarity_min`` for target in
     ``repro``, ``gen1``, ``gen2``, ``gen3``, and the means over Gen1-3 as ``dmp_gen_mean_*``.
-    Rollouts at the control step (2 ms) for the DMP's execution time.
+    Rollouts at the control step (2 ms) for the DMP's execution time. The log
+    ``dmp_curves`` holds the demonstrated and generated curves at
+    :data:`DMP_CURVE_RATE_HZ`: ``t_s`` on the execution's time axis and, for each of
+    ``demo``, ``repro``, ``gen1``..``gen3``, ``<curve>_x_m``, ``_y_m``, ``_z_m``,
+    ``_angle_deg`` (the demonstration stretched to the execution time).
     """
     key = (spec.demonstration_csv, spec.dmp, spec.targets, spec.wholebody.rate_hz)
     if key in _EVALUATION_CACHE:
@@ -276,6 +284,7 @@ def evaluate_dmp(spec: CoCarryingSimSpec) -> tuple[Measure, ...]:
     dt = 1.0 / spec.wholebody.rate_hz
     measures: list[Measure] = []
     gens: list[list[float]] = []
+    curves = {}
     for name, tag in (("reproduction", "repro"), ("gen1", "gen1"), ("gen2", "gen2"), ("gen3", "gen3")):
         goal_p, goal_q = target_goal(dmp, spec.targets, name)
         trajectory = dmp.rollout(dt, goal_position=goal_p, goal_quaternion=goal_q)
@@ -285,10 +294,29 @@ def evaluate_dmp(spec: CoCarryingSimSpec) -> tuple[Measure, ...]:
         if tag != "repro":
             gens.append(values)
         measures += _dmp_measures(f"dmp_{tag}", values)
+        curves[tag] = trajectory
     measures += _dmp_measures("dmp_gen_mean", np.mean(gens, axis=0).tolist())
-    result = tuple(measures)
+    result = (tuple(measures), _curve_rows(dmp.demonstration, curves))
     _EVALUATION_CACHE[key] = result
     return result
+
+
+def _curve_rows(demo, curves: dict) -> tuple[LogRow, ...]:
+    t_end = float(curves["repro"].t[-1])
+    times = np.arange(0.0, t_end + 1e-9, 1.0 / DMP_CURVE_RATE_HZ)
+    stretch = (demo.t[-1] - demo.t[0]) / t_end if t_end > 0 else 1.0
+    series = {"demo": (demo.t - demo.t[0], demo.position, demo.angle, stretch)}
+    series.update({tag: (traj.t, traj.position, traj.angle, 1.0) for tag, traj in curves.items()})
+    rows = []
+    for step, t in enumerate(times):
+        values = {"t_s": float(t)}
+        for tag, (tt, pos, angle, scale) in series.items():
+            at = t * scale
+            for i, axis in enumerate("xyz"):
+                values[f"{tag}_{axis}_m"] = float(np.interp(at, tt, pos[:, i]))
+            values[f"{tag}_angle_deg"] = float(np.degrees(np.interp(at, tt, angle)))
+        rows.append(LogRow("dmp_curves", step, values))
+    return tuple(rows)
 
 
 def _dmp_measures(prefix: str, values: list[float]) -> list[Measure]:
@@ -423,7 +451,9 @@ class CoCarryingStation:
     def prepare(self, subject: Subject, condition: str, settings: CoCarryingConditionSettings, rng: np.random.Generator,
                 workdir: Path) -> Outcome:
         self._settings(settings)
-        return Outcome(measures=evaluate_dmp(self.spec))
+        measures, curves = evaluate_dmp(self.spec)
+        # the curves are the same for everyone: keep them once, with the first participant
+        return Outcome(measures=measures, logs=curves if subject.index == 0 else ())
 
     def run_trial(self, trial: TrialSpec, rng: np.random.Generator, recorder: Recorder, workdir: Path) -> Outcome:
         settings = self._settings(trial.settings)
