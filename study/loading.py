@@ -23,7 +23,7 @@ from pydantic import ValidationError
 
 from study.counterbalance import balance_warning
 from study.errors import ProtocolError
-from study.instruments_library import available_instruments
+from study.instruments.files import available_instruments
 from study.protocol import StudyProtocol
 
 

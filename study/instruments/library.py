@@ -1,6 +1,6 @@
 """Which instruments a protocol or a stored study uses, loaded and validated.
 
-Ids resolve as in :mod:`study.instruments_library`: built-ins under
+Ids resolve as in :mod:`study.instruments.files`: built-ins under
 ``protocols/instruments/``, then the protocol's own ``instruments.files`` (which win).
 
 A stored study keeps a copy of each instrument file it uses in ``DIR/instruments/`` the
@@ -19,7 +19,7 @@ from pathlib import Path
 
 from study.errors import StudyError
 from study.instruments.model import Instrument, InstrumentError, load_instrument
-from study.instruments_library import SUFFIXES, instrument_paths
+from study.instruments.files import SUFFIXES, instrument_paths
 
 SNAPSHOT_DIR = "instruments"
 

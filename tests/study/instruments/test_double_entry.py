@@ -9,7 +9,7 @@ from study.instruments.csv_import import import_csv
 from study.instruments.double_entry import Mismatch, compare_entries, mismatch_report, resolve_mismatch
 from study.instruments.entry_terminal import enter
 from study.instruments.model import AnswerError, load_instrument
-from study.instruments_library import BUILTIN_DIR
+from study.instruments.files import BUILTIN_DIR
 from study.store import open_store
 
 HRC = load_instrument(BUILTIN_DIR / "hrc_questionnaire.yaml")

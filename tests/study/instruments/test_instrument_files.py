@@ -6,7 +6,7 @@ import pytest
 
 from study.instruments.library import protocol_instruments
 from study.instruments.model import AnswerError, InstrumentError, load_instrument, parse_instrument
-from study.instruments_library import BUILTIN_DIR
+from study.instruments.files import BUILTIN_DIR
 from study.loading import load_protocol
 
 HRC = BUILTIN_DIR / "hrc_questionnaire.yaml"

@@ -14,7 +14,7 @@ from hypothesis import strategies as st
 
 from study.instruments.model import load_instrument
 from study.instruments.scoring import SCORE_COLUMNS, ScoringError, pair_weights, score_answers, score_responses
-from study.instruments_library import BUILTIN_DIR
+from study.instruments.files import BUILTIN_DIR
 
 HRC = load_instrument(BUILTIN_DIR / "hrc_questionnaire.yaml")
 TLX = load_instrument(BUILTIN_DIR / "nasa_tlx.yaml")

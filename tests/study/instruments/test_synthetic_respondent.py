@@ -11,7 +11,7 @@ from study.errors import StudyError
 from study.instruments.model import Driver, load_instrument
 from study.instruments.scoring import pair_weights, score_study
 from study.instruments.synthetic import SyntheticRespondent
-from study.instruments_library import BUILTIN_DIR
+from study.instruments.files import BUILTIN_DIR
 from study.loading import load_protocol_text
 from study.runner import run_study
 from study.store import open_store

@@ -8,7 +8,7 @@ import pytest
 from study.instruments.answers import AdministrationKey, EntryError
 from study.instruments.entry_terminal import enter
 from study.instruments.model import load_instrument
-from study.instruments_library import BUILTIN_DIR
+from study.instruments.files import BUILTIN_DIR
 from study.store import open_store
 
 HRC = load_instrument(BUILTIN_DIR / "hrc_questionnaire.yaml")

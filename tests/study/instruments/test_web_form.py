@@ -13,7 +13,7 @@ import uvicorn
 from study.instruments.model import load_instrument
 from study.instruments.scoring import pair_weights
 from study.instruments.web import create_app
-from study.instruments_library import BUILTIN_DIR
+from study.instruments.files import BUILTIN_DIR
 from study.store import open_store
 
 playwright_api = pytest.importorskip("playwright.sync_api")

@@ -10,7 +10,7 @@ from __future__ import annotations
 from collections.abc import Iterable
 from pathlib import Path
 
-BUILTIN_DIR = Path(__file__).resolve().parent.parent / "protocols" / "instruments"
+BUILTIN_DIR = Path(__file__).resolve().parents[2] / "protocols" / "instruments"
 SUFFIXES = (".yaml", ".yml", ".json")
 
 
