@@ -38,13 +38,17 @@ def stars(p: float) -> str:
     return "***" if p < 0.001 else "**" if p < 0.01 else "*" if p < 0.05 else "ns"
 
 
-def quantile_boxes(panels: dict[str, pd.DataFrame], pairs: dict[str, list[tuple[str, str, float]]], ylabel: str = "") -> bytes:
+def quantile_boxes(panels: dict[str, pd.DataFrame], pairs: dict[str, list[tuple[str, str, float]]], ylabel: str = "",
+                   style: str = "box_quantiles") -> bytes:
     """One panel per measure: a box per condition spanning the 25-75 % quantiles, whiskers at
-    10 and 90 %, the median line, the mean as a diamond and the grand mean as a grey line.
+    10 and 90 %, the median line, the mean as a diamond and the grand mean as a grey line
+    (seed 000 Fig. 7a); with ``style="bars_sd"`` a bar at each condition's mean with ± 1 SD
+    error bars instead (seed 000 Fig. 7b). Observations are drawn as dots in both.
 
     Args:
         panels: measure -> long frame with columns condition (ordered categorical) and value.
         pairs: measure -> (condition A, condition B, p) to mark above the boxes.
+        style: "box_quantiles" or "bars_sd".
     """
     n = len(panels)
     cols = min(n, 3)
@@ -53,9 +57,14 @@ def quantile_boxes(panels: dict[str, pd.DataFrame], pairs: dict[str, list[tuple[
     for ax, (measure, frame) in zip(axes.flat, panels.items()):
         conds = list(frame["condition"].cat.categories) if hasattr(frame["condition"], "cat") else sorted(frame["condition"].unique())
         values = [frame.loc[frame["condition"] == c, "value"].to_numpy(float) for c in conds]
-        ax.boxplot(values, whis=(10, 90), showfliers=False, showmeans=True, widths=0.55,
-                   meanprops={"marker": "D", "markerfacecolor": "white", "markeredgecolor": "black", "markersize": 5},
-                   medianprops={"color": "black"}, boxprops={"color": PALETTE[0]}, whiskerprops={"color": PALETTE[0]})
+        if style == "bars_sd":
+            means = [float(np.mean(v)) if len(v) else np.nan for v in values]
+            sds = [float(np.std(v, ddof=1)) if len(v) > 1 else 0.0 for v in values]
+            ax.bar(range(1, len(values) + 1), means, yerr=sds, width=0.55, color="0.85", edgecolor=PALETTE[0], capsize=4)
+        else:
+            ax.boxplot(values, whis=(10, 90), showfliers=False, showmeans=True, widths=0.55,
+                       meanprops={"marker": "D", "markerfacecolor": "white", "markeredgecolor": "black", "markersize": 5},
+                       medianprops={"color": "black"}, boxprops={"color": PALETTE[0]}, whiskerprops={"color": PALETTE[0]})
         for i, v in enumerate(values):
             jitter = np.linspace(-0.12, 0.12, len(v)) if len(v) > 1 else np.zeros(len(v))
             ax.plot(np.full(len(v), i + 1) + jitter, v, ".", color=PALETTE[i % len(PALETTE)], alpha=0.45, ms=4)

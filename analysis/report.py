@@ -87,9 +87,11 @@ def _add_comparison_figure(result: AnalysisResult, spec: Any) -> None:
         measure = name.split(":")[0]
         if name.endswith("Steel-Dwass") or ": Wilcoxon vs" in name:
             pairs[measure] = [(str(r.A), str(r.B), float(r.p)) for r in table.itertuples()]
-    caption = ("Means (diamonds) and the 10, 25, 50, 75 and 90 % quantiles (whiskers and boxes) per condition; grey line: mean of all "
-               "observations; marks: ns, * p < .05, ** p < .01, *** p < .001")
-    result.figures[caption] = figures.quantile_boxes(panels, pairs)
+    style = getattr(spec, "figure", "box_quantiles")
+    shown = ("Means (diamonds) and the 10, 25, 50, 75 and 90 % quantiles (whiskers and boxes)" if style == "box_quantiles"
+             else "Means (bars) and standard deviations (error bars)")
+    caption = f"{shown} per condition; dots: observations; grey line: mean of all observations; marks: ns, * p < .05, ** p < .01, *** p < .001"
+    result.figures[caption] = figures.quantile_boxes(panels, pairs, style=style)
 
 
 def _json_safe(value: Any) -> Any:
