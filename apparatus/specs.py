@@ -7,8 +7,9 @@ This module only lists parameter models (pure Pydantic); which concrete apparatu
 from __future__ import annotations
 
 from apparatus.cocarrying.station import CoCarryingSimSpec
+from apparatus.gola.real_spec import GolaRealSpec
 from apparatus.gola.station_spec import GolaSimSpec
 from apparatus.scripted import ScriptedSpec
 
-APPARATUS_SPECS = (ScriptedSpec, GolaSimSpec, CoCarryingSimSpec)
+APPARATUS_SPECS = (ScriptedSpec, GolaSimSpec, GolaRealSpec, CoCarryingSimSpec)
 """Parameter models, one per ``kind``; the protocol's ``apparatus`` field is their union."""

@@ -46,13 +46,20 @@ def _gola_sim(spec: ApparatusSpec) -> Apparatus:
     return GolaStation(spec)  # type: ignore[arg-type]
 
 
+def _gola_real(spec: ApparatusSpec) -> Apparatus:
+    from apparatus.gola.real import GolaRealStation
+
+    return GolaRealStation(spec)  # type: ignore[arg-type]
+
+
 def _cocarrying_sim(spec: ApparatusSpec) -> Apparatus:
     from apparatus.cocarrying.station import CoCarryingStation
 
     return CoCarryingStation(spec)  # type: ignore[arg-type]
 
 
-BUILDERS: dict[str, Callable[[ApparatusSpec], Apparatus]] = {"scripted": _scripted, "gola_sim": _gola_sim, "cocarrying_sim": _cocarrying_sim}
+BUILDERS: dict[str, Callable[[ApparatusSpec], Apparatus]] = {"scripted": _scripted, "gola_sim": _gola_sim, "gola_real": _gola_real,
+                                                       "cocarrying_sim": _cocarrying_sim}
 """apparatus kind -> constructor. Kinds whose parameters validate but have no entry here
 are not built yet: ``run`` refuses them in one line rather than faking data."""
 

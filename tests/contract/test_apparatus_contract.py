@@ -1,7 +1,7 @@
 """One contract suite over every apparatus adapter the CLI can build.
 
-Whatever the adapter (scripted, simulated GOLA-HRC station, simulated co-carrying
-station), the study runner relies on the same promises: it satisfies the Apparatus
+Whatever the adapter (scripted, simulated GOLA-HRC station, the real GOLA-HRC station on a
+fake robot link and a video file, simulated co-carrying station), the study runner relies on the same promises: it satisfies the Apparatus
 protocol; measures are finite, named in snake_case and carry units; time series handed to
 the recorder have the documented shapes; and every call is a pure function of its
 arguments and generator (two fresh instances agree bit for bit, and a trial does not
@@ -85,9 +85,17 @@ def _cocarrying() -> tuple[Apparatus, list[tuple[str, ConditionSettings]]]:
     return CoCarryingStation(spec), conds
 
 
+def _gola_real() -> tuple[Apparatus, list[tuple[str, ConditionSettings]]]:
+    # the real station on a fake robot link, a video file for a camera and test-built models
+    from tests.apparatus.gola.test_real import fake_lab_station
+
+    return fake_lab_station()
+
+
 ADAPTERS: dict[str, Callable[[], tuple[Apparatus, list[tuple[str, ConditionSettings]]]]] = {
     "scripted": _scripted,
     "gola_sim": _gola,
+    "gola_real": _gola_real,
     "cocarrying_sim": _cocarrying,
 }
 
