@@ -1,0 +1,32 @@
+"""Every protocol shipped in protocols/ validates, with the papers' designs."""
+
+from pathlib import Path
+
+import pytest
+
+from study.loading import load_protocol
+from study.plan import resolve
+
+PROTOCOLS = sorted((Path(__file__).resolve().parents[2] / "protocols").glob("*.yaml"))
+
+
+@pytest.mark.parametrize("path", PROTOCOLS, ids=lambda p: p.name)
+def test_shipped_protocol_validates_without_warnings(path):
+    loaded = load_protocol(path)
+    assert loaded.warnings == ()
+    assert len(resolve(loaded.protocol).trials) > 0
+
+
+def test_the_papers_designs():
+    gola = load_protocol(PROTOCOLS[0].parent / "gola_hrc.yaml").protocol
+    assert gola.condition_names() == ("Learnt", "Fixed", "Elbow Height", "Worker-selected")
+    assert (gola.participants.count, gola.participants.sex.female, gola.design.repetitions) == (20, 10, 3)
+    assert (gola.participants.height_m.mean, gola.participants.height_m.sd) == (1.72, 0.11)  # 172 ± 11 cm
+    assert (gola.participants.mass_kg.mean, gola.participants.mass_kg.sd) == (73, 15)
+    learner = gola.apparatus.learner  # seed 000 Table 1
+    assert (learner.delta_h0_m, learner.delta_a0_deg, learner.p0_m, learner.o0_deg) == (0.15, 20, 1.055, 0)
+    assert (learner.lp0, learner.lo0, learner.sp_m, learner.so_deg, learner.d_alpha, learner.eps) == (1.1, 1.1, 0.2, 30, 0.9, 0.3)
+    ergo = load_protocol(PROTOCOLS[0].parent / "ergo_interactive.yaml").protocol
+    assert ergo.condition_names() == ("NA", "EIB", "EIB-C") and ergo.design.counterbalancing.value == "fixed"
+    assert (ergo.participants.count, ergo.participants.height_m.mean, ergo.participants.arm_length_m.mean) == (6, 1.70, 0.54)
+    assert ergo.instruments.after_each_condition == ("nasa_tlx",)
