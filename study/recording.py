@@ -8,14 +8,24 @@ frames, :meth:`McapTrialRecorder.image`). It writes with the ``foxglove-sdk`` MC
   raw joint array, lossless float64), ``foxglove.FrameTransform``, ``foxglove.Log`` (study
   events) and ``foxglove.CompressedImage``. Foxglove opens the file with its 3D, Image, Log
   and Plot panels and no setup.
-* JSON schemas of this project (``hrcstudy.Scalar``, ``hrcstudy.Wrench``, defined in
-  :mod:`study.timeseries`) for scalars and wrenches: Foxglove has no wrench schema, and a
-  JSON ``{"t", "value"}`` message per scalar name plots as ``/scalars/<name>.value``.
+* JSON schemas of this project (``hrcstudy.Scalars``, ``hrcstudy.Wrench``, and for
+  ``scalar_layout="per_name"`` ``hrcstudy.Scalar``, defined in :mod:`study.timeseries`) for
+  scalars and wrenches: Foxglove has no wrench schema; one JSON message
+  ``{"t", "<name>": value, ...}`` per :meth:`McapTrialRecorder.scalars` call plots as
+  ``/scalars.<name>``.
 
-Why foxglove-sdk rather than the ``mcap`` package's writer: typed messages are encoded in
-Rust (this module logs a 500 Hz tick of skeleton + 10 scalars + wrench + transform in
-tens of microseconds, see ``benchmarks/bench_recording.py`` and ``docs/recording.md``),
-and its writer streams each chunk to the file as it fills, patching the chunk's length when
+Cost per call (issue 8; ``benchmarks/bench_recording.py`` prints both paths, figures in
+``docs/recording.md``): the protobuf messages logged at high rate (skeleton joints, scene,
+transforms) are not built as SDK objects per call (a ``SceneUpdate`` is some 70 of them,
+35 to 45 us) but filled into bytes templates whose constant parts the SDK encodes once per
+skeleton shape or frame pair (:attr:`RecordingParams.protobuf_encoding`); and all scalars of
+one call go into one JSON message on one channel per set of names, not one message per name
+(:attr:`RecordingParams.scalar_layout`). Both old paths stay selectable and give the same
+decoded content. A 500 Hz tick of skeleton + 10 scalars + wrench + transform costs 40 to 50 %
+of what it did with the scene at every tick, 60 to 70 % with the scene at 50 Hz.
+
+Why foxglove-sdk rather than the ``mcap`` package's writer: its Rust writer is ~3x faster
+per message, and it streams each chunk to the file as it fills, patching the chunk's length when
 the chunk is finished. A killed process therefore leaves every finished chunk on disk,
 followed by one unfinished chunk whose length field still holds a placeholder, which
 :mod:`study.timeseries` recognises and skips. The ``mcap`` package's Python writer keeps the
@@ -32,6 +42,7 @@ from __future__ import annotations
 
 import json
 import math
+import struct
 from collections.abc import Callable, Mapping
 from importlib.metadata import version
 from pathlib import Path
@@ -79,8 +90,10 @@ from study.timeseries import (
     KIND_KEY,
     N_JOINTS,
     NAME_KEY,
+    NAMES_KEY,
     RECORDING_METADATA,
     REQUIRED_TRIAL_KEYS,
+    SCALAR_RESERVED_NAME,
     SCALAR_SCHEMA,
     TRANSFORM_TOPIC,
     TRIAL_METADATA,
@@ -88,6 +101,8 @@ from study.timeseries import (
     WRENCH_SCHEMA,
     RecordingError,
     image_topic,
+    scalar_set_schema,
+    scalar_set_topic,
     scalar_topic,
     skeleton_joints_topic,
     skeleton_scene_topic,
@@ -120,6 +135,111 @@ class RecordingParams(Params):
     )
     joint_radius_m: float = Field(0.03, gt=0.0, le=0.5, description="Radius of the joint spheres in the 3D scene [m]")
     bone_thickness_m: float = Field(0.015, gt=0.0, le=0.5, description="Width of the bone lines in the 3D scene [m]")
+    scalar_layout: Literal["per_call", "per_name"] = Field(
+        "per_call",
+        description=(
+            "per_call: one hrcstudy.Scalars JSON message per scalars() call, on one channel per distinct "
+            "set of names (plots as /scalars.<name>); per_name: one hrcstudy.Scalar message per name on "
+            "/scalars/<name> (format version 1, about 1.5 us more per name and call)"
+        ),
+    )
+    protobuf_encoding: Literal["template", "sdk"] = Field(
+        "template",
+        description=(
+            "template: protobuf bytes of skeletons and transforms filled into per-shape templates whose "
+            "constant parts the SDK encodes; sdk: a foxglove-sdk typed message per call (slower; same "
+            "schemas and decoded content)"
+        ),
+    )
+
+
+# -- protobuf templates --------------------------------------------------------------
+# Protobuf wire format (protobuf.dev/programming-guides/encoding): a field is a varint tag
+# (number << 3 | wire type) then its value; wire type 1 is a little-endian double, 2 a
+# varint length and that many bytes (sub-messages, strings, packed repeated fields).
+# Fields may come in any order and a proto3 field equal to its default may be written or
+# left out; decoders give the same message either way. The templates below get their
+# constant sub-messages (colours, sizes, poses, frame ids, bone indices) from the SDK's own
+# encoder and only nest them and fill in the doubles that change per call.
+
+
+def _varint(value: int) -> bytes:
+    out = bytearray()
+    while value > 0x7F:
+        out.append((value & 0x7F) | 0x80)
+        value >>= 7
+    out.append(value)
+    return bytes(out)
+
+
+def _field(number: int, payload: bytes) -> bytes:
+    """A length-delimited (wire type 2) field."""
+    return _varint(number << 3 | 2) + _varint(len(payload)) + payload
+
+
+_XYZ_SLOTS = b"\x09" + bytes(8) + b"\x11" + bytes(8) + b"\x19" + bytes(8)
+"""Vector3 / Point3 x, y, z (fields 1, 2, 3, doubles) with zeroed values; values at +1, +10, +19."""
+_XYZ_OFFSETS = (1, 10, 19)
+_TRANSLATION_ROTATION = struct.Struct("<BBBdBdBdBBBdBdBdBd")
+"""FrameTransform fields 4 (translation: Vector3) and 5 (rotation: Quaternion x, y, z, w)."""
+
+
+class _Stamper:
+    """Encodes a log time [ns] as a length-delimited ``google.protobuf.Timestamp`` field.
+
+    The seconds' varint changes once a second, so it is cached.
+    """
+
+    __slots__ = ("_sec", "_sec_bytes")
+
+    def __init__(self) -> None:
+        self._sec = -1
+        self._sec_bytes = b""
+
+    def field(self, number: int, log_time: int) -> bytes:
+        sec, nsec = divmod(log_time, 1_000_000_000)
+        if sec != self._sec:
+            self._sec, self._sec_bytes = sec, b"\x08" + _varint(sec)
+        body = self._sec_bytes + b"\x10" + _varint(nsec) if nsec else self._sec_bytes
+        return _varint(number << 3 | 2) + bytes((len(body),)) + body
+
+
+class _SceneTemplate:
+    """The ``foxglove.SceneUpdate`` of one skeleton with a given set of shown joints, as bytes
+    with the joint coordinates left to fill: spheres (field 9 of SceneEntity) and the bone
+    line list's points (field 5 of LinePrimitive).
+
+    The coordinates are written through two strided float64 views of the buffer (one row
+    per sphere or point, x y z 9 B apart: 8 B of double and the next field's tag), so
+    filling them is two array copies, not a Python loop over 102 numbers.
+    """
+
+    __slots__ = ("_buffer", "_spheres", "_points")
+
+    def __init__(self, entity: bytes, sphere_tail: bytes, line: bytes, n_shown: int) -> None:
+        # SpherePrimitive: pose (1) = Pose{position (1), orientation (2)}, then size and colour.
+        position = _field(1, _XYZ_SLOTS)
+        pose_head = _varint(1 << 3 | 2) + _varint(len(position) + len(_ORIENTATION_FIELD))
+        sphere_body = pose_head + position + _ORIENTATION_FIELD + sphere_tail
+        sphere = _field(9, sphere_body)
+        # Offset of the x value in a sphere: field header, pose header, position header, x tag.
+        sphere_x = len(sphere) - len(sphere_body) + len(pose_head) + len(position) - len(_XYZ_SLOTS) + _XYZ_OFFSETS[0]
+        point = _field(5, _XYZ_SLOTS)
+        point_x = len(point) - len(_XYZ_SLOTS) + _XYZ_OFFSETS[0]
+        line_body = line + point * n_shown
+        line_field = _field(11, line_body)
+        points_start = len(entity) + len(sphere) * n_shown + len(line_field) - len(line_body) + len(line)
+        self._buffer = np.frombuffer(entity + sphere * n_shown + line_field, dtype=np.uint8).copy()
+        step = _XYZ_OFFSETS[1] - _XYZ_OFFSETS[0]
+        self._spheres = np.ndarray((n_shown, 3), "<f8", self._buffer, len(entity) + sphere_x, (len(sphere), step))
+        self._points = np.ndarray((n_shown, 3), "<f8", self._buffer, points_start + point_x, (len(point), step))
+
+    def encode(self, timestamp_field: bytes, shown: np.ndarray) -> bytes:
+        """SceneUpdate bytes for ``shown`` (n_shown, 3) float64 joints [m]."""
+        self._spheres[...] = shown
+        self._points[...] = shown
+        entity = timestamp_field + self._buffer.tobytes()
+        return b"\x12" + _varint(len(entity)) + entity
 
 
 _COMPRESSION = {"zstd": MCAPCompression.Zstd, "lz4": MCAPCompression.Lz4, "none": None}
@@ -140,6 +260,10 @@ _XYZ_FLOAT64 = [
     PackedElementField(name=axis, offset=8 * i, type=PackedElementFieldNumericType.Float64) for i, axis in enumerate("xyz")
 ]
 _BONE_INDICES = [index for bone in BONES for index in bone]
+_ORIENTATION_FIELD = _field(2, _IDENTITY.encode())
+_MAX_SCENE_TEMPLATES = 64
+"""Cached scene templates per skeleton (one per pattern of non-finite joints seen); beyond
+this, patterns not cached are built per call."""
 _JPEG_MAGIC = b"\xff\xd8"
 
 _SLACK_S = 1e-6
@@ -152,6 +276,17 @@ def _json_number(value: float) -> bytes:
     """``value`` as a JSON number; null for NaN and infinities (JSON has no literal for them)."""
     v = float(value)
     return b"%r" % v if math.isfinite(v) else b"null"
+
+
+_WRENCH_ANY = b'{"t":%r,"frame_id":%b,"force":{"x":%b,"y":%b,"z":%b},"torque":{"x":%b,"y":%b,"z":%b}}'
+_FINITE = b"%.17g"
+"""Format of a finite float in the JSON messages: 17 significant digits always give the
+double back exactly (IEEE 754 binary64; Python's and JavaScript's parsers round correctly),
+and printf formatting costs about 0.3 us a number where repr's shortest form costs 0.45 us
+for a full-precision value (5 us a tick for 25 scalars). Clean values read less nicely
+(0.1 is written 0.10000000000000001) but decode to the same float."""
+_WRENCH_FINITE = b'{"t":%r,"frame_id":%b,"force":{"x":%.17g,"y":%.17g,"z":%.17g},"torque":{"x":%.17g,"y":%.17g,"z":%.17g}}'
+"""hrcstudy.Wrench message templates: numbers as JSON (null when not finite), or floats known finite."""
 
 
 class McapTrialRecorder:
@@ -218,6 +353,8 @@ class McapTrialRecorder:
                 "scene_rate_hz": "every call" if self.params.scene_rate_hz is None else repr(self.params.scene_rate_hz),
                 "chunk_size_bytes": str(self.params.chunk_size_bytes),
                 "flush_interval_s": "none" if self.params.flush_interval_s is None else repr(self.params.flush_interval_s),
+                "scalar_layout": self.params.scalar_layout,
+                "protobuf_encoding": self.params.protobuf_encoding,
             },
         )
         self._closed = False
@@ -236,6 +373,18 @@ class McapTrialRecorder:
         self._image_channels: dict[str, CompressedImageChannel] = {}
         self._transform_channel: FrameTransformChannel | None = None
         self._event_channel: LogChannel | None = None
+        # per_call layout: tuple of names (in call order) -> (channel log, message template).
+        self._scalar_sets: dict[tuple[str, ...], tuple[Callable[[bytes, int], None], bytes, bytes]] = {}
+        self._scalar_set_channels: dict[frozenset[str], foxglove.Channel] = {}
+        self._templates = self.params.protobuf_encoding == "template"
+        self._stamper = _Stamper()
+        # protobuf_encoding "template": the channels' BaseChannel.log, taking encoded bytes.
+        self._raw_logs: dict[str, Callable[[bytes, int], None]] = {}
+        self._scene_logs: dict[str, Callable[[bytes, int], None]] = {}
+        self._transform_log: Callable[[bytes, int], None] | None = None
+        self._scene_templates: dict[str, dict[bytes, _SceneTemplate]] = {}
+        self._entity_bytes: dict[str, tuple[bytes, bytes, bytes]] = {}
+        self._transform_frames: dict[tuple[str, str], bytes] = {}
         self._joint_size = Vector3(x=2 * self.params.joint_radius_m, y=2 * self.params.joint_radius_m, z=2 * self.params.joint_radius_m)
 
     # -- time -------------------------------------------------------------------------
@@ -265,11 +414,53 @@ class McapTrialRecorder:
     # -- Recorder protocol ------------------------------------------------------------
 
     def scalars(self, t: float, values: Mapping[str, float]) -> None:
-        """Record named scalars at ``t`` [s]: one ``hrcstudy.Scalar`` message per name.
+        """Record named scalars at ``t`` [s].
+
+        With :attr:`RecordingParams.scalar_layout` "per_call" (default): one
+        ``hrcstudy.Scalars`` message ``{"t": t, name: value, ...}`` on the channel of this
+        set of names (``/scalars`` for the first set, ``/scalars_2`` ... for others); a call
+        holding a scalar named "t" (the time key) is written per name. With "per_name":
+        one ``hrcstudy.Scalar`` message per name on ``/scalars/<name>``.
 
         Non-finite values are stored as JSON null and read back as NaN.
         """
         log_time = self._log_time(t)
+        if self.params.scalar_layout == "per_call":
+            names = tuple(values)
+            entry = self._scalar_sets.get(names)
+            if entry is None:
+                if SCALAR_RESERVED_NAME in values or not names:
+                    if names:
+                        self._scalars_per_name(t, log_time, values)
+                    return
+                entry = self._scalar_sets[names] = self._scalar_set(names)
+            log, finite_template, any_template = entry
+            numbers = tuple(map(float, values.values()))
+            # A finite sum means every value is finite (NaN and infinities propagate).
+            if math.isfinite(sum(numbers)):
+                log(finite_template % (float(t), *numbers), log_time)
+            else:
+                log(any_template % (float(t), *map(_json_number, numbers)), log_time)
+            return
+        self._scalars_per_name(t, log_time, values)
+
+    def _scalar_set(self, names: tuple[str, ...]) -> tuple[Callable[[bytes, int], None], bytes, bytes]:
+        """The channel log of the set ``names`` (created on first use) and its message
+        templates: ``%.17g`` for floats that are all finite (:data:`_FINITE`), ``%b`` for
+        JSON numbers formatted by :func:`_json_number`."""
+        key = frozenset(names)
+        channel = self._scalar_set_channels.get(key)
+        if channel is None:
+            index = len(self._scalar_set_channels)
+            channel = self._scalar_set_channels[key] = self._json_channel(
+                scalar_set_topic(index), scalar_set_schema(names), "scalar_set", "", {NAMES_KEY: json.dumps(list(names))}
+            )
+        keys = [json.dumps(name).encode().replace(b"%", b"%%") for name in names]
+        finite = b'{"t":%r' + b"".join(b",%b:" % key + _FINITE for key in keys) + b"}"
+        numbers = b'{"t":%r' + b"".join(b",%b:%%b" % key for key in keys) + b"}"
+        return channel.base.log, finite, numbers
+
+    def _scalars_per_name(self, t: float, log_time: int, values: Mapping[str, float]) -> None:
         prefix = b'{"t":%r,"value":' % float(t)
         logs = self._scalar_logs
         isfinite = math.isfinite
@@ -292,6 +483,9 @@ class McapTrialRecorder:
         arr = np.asarray(joints, dtype=np.float64)
         if arr.shape != (N_JOINTS, 3):
             raise RecordingError(f"skeleton '{name}': expected joints of shape ({N_JOINTS}, 3), got {arr.shape}")
+        if self._templates:
+            self._skeleton_template(name, t, log_time, arr)
+            return
         stamp = self._stamp(log_time)
         channel = self._joint_channels.get(name)
         if channel is None:
@@ -312,6 +506,70 @@ class McapTrialRecorder:
         if t + _SLACK_S >= self._next_scene_t[name]:
             self._next_scene_t[name] = -math.inf if self._scene_period_s is None else t + self._scene_period_s
             self._scene_channels[name].log(self._scene(name, stamp, arr), log_time=log_time)
+
+    def _skeleton_template(self, name: str, t: float, log_time: int, arr: np.ndarray) -> None:
+        """:meth:`skeleton` with protobuf bytes filled into templates (protobuf_encoding "template")."""
+        joints_log = self._raw_logs.get(name)
+        if joints_log is None:
+            self._open_skeleton_template(name)
+            joints_log = self._raw_logs[name]
+        cloud_head, _, _ = self._entity_bytes[name]
+        stamp = self._stamper.field(1, log_time)
+        joints_log(stamp + cloud_head + arr.astype("<f8", copy=False).tobytes(), log_time)
+        if t + _SLACK_S < self._next_scene_t[name]:
+            return
+        self._next_scene_t[name] = -math.inf if self._scene_period_s is None else t + self._scene_period_s
+        ok = np.isfinite(arr).all(axis=1)
+        key = b"" if ok.all() else ok.tobytes()
+        templates = self._scene_templates[name]
+        template = templates.get(key)
+        if template is None:
+            template = self._scene_template(name, ok)
+            if len(templates) < _MAX_SCENE_TEMPLATES:
+                templates[key] = template
+        self._scene_logs[name](template.encode(stamp, arr if not key else arr[ok]), log_time)
+
+    def _open_skeleton_template(self, name: str) -> None:
+        joints = self._joint_channels[name] = foxglove.Channel(  # type: ignore[assignment]
+            skeleton_joints_topic(name),
+            schema=PointCloud.get_schema(),
+            message_encoding="protobuf",
+            context=self._context,
+            metadata={KIND_KEY: "skeleton_joints", NAME_KEY: name, "joint_names": ",".join(JOINTS), "units": "m"},
+        )
+        scene = self._scene_channels[name] = foxglove.Channel(  # type: ignore[assignment]
+            skeleton_scene_topic(name),
+            schema=SceneUpdate.get_schema(),
+            message_encoding="protobuf",
+            context=self._context,
+            metadata={KIND_KEY: "skeleton_scene", NAME_KEY: name},
+        )
+        self._raw_logs[name] = joints.base.log
+        self._scene_logs[name] = scene.base.log
+        self._next_scene_t[name] = -math.inf
+        colour = self._colours[name] = _SKELETON_COLOURS.get(name, _OTHER_COLOURS[len(self._colours) % len(_OTHER_COLOURS)])
+        # PointCloud fields 2 to 5, then the data field's tag and length (6: 17 x 24 B).
+        cloud = PointCloud(frame_id=WORLD_FRAME, pose=_ORIGIN, point_stride=24, fields=_XYZ_FLOAT64).encode()
+        cloud_head = cloud + _varint(6 << 3 | 2) + _varint(24 * N_JOINTS)
+        entity = SceneEntity(frame_id=WORLD_FRAME, id=f"skeleton/{name}").encode()
+        sphere_tail = _field(2, self._joint_size.encode()) + _field(3, colour.encode())
+        self._entity_bytes[name] = (cloud_head, entity, sphere_tail)
+        self._scene_templates[name] = {}
+
+    def _scene_template(self, name: str, ok: np.ndarray) -> _SceneTemplate:
+        """The scene template of skeleton ``name`` showing the joints where ``ok`` (17,) is true."""
+        _, entity, sphere_tail = self._entity_bytes[name]
+        renumber = np.cumsum(ok) - 1
+        indices = [int(renumber[i]) for a, b in BONES if ok[a] and ok[b] for i in (a, b)]
+        line = LinePrimitive(
+            type=LinePrimitiveLineType.LineList,
+            pose=_ORIGIN,
+            thickness=self.params.bone_thickness_m,
+            scale_invariant=False,
+            color=self._colours[name],
+            indices=indices,
+        ).encode()
+        return _SceneTemplate(entity, sphere_tail, line, int(ok.sum()))
 
     def _scene(self, name: str, stamp: Timestamp, arr: np.ndarray) -> SceneUpdate:
         colour = self._colours[name]
@@ -359,6 +617,26 @@ class McapTrialRecorder:
         norm = math.sqrt(qw * qw + qx * qx + qy * qy + qz * qz)
         if not abs(norm - 1.0) <= 1e-6:
             raise RecordingError(f"transform {parent}->{child}: quaternion norm is {norm!r}, expected 1")
+        if self._templates:
+            frames = self._transform_frames.get((parent, child))
+            if frames is None:
+                if self._transform_channel is None:
+                    self._transform_channel = foxglove.Channel(  # type: ignore[assignment]
+                        TRANSFORM_TOPIC,
+                        schema=FrameTransform.get_schema(),
+                        message_encoding="protobuf",
+                        context=self._context,
+                        metadata={KIND_KEY: "transform", NAME_KEY: ""},
+                    )
+                    self._transform_log = self._transform_channel.base.log
+                frames = self._transform_frames[(parent, child)] = FrameTransform(parent_frame_id=parent, child_frame_id=child).encode()
+            self._transform_log(
+                self._stamper.field(1, log_time)
+                + frames
+                + _TRANSLATION_ROTATION.pack(0x22, 27, 0x09, px, 0x11, py, 0x19, pz, 0x2A, 36, 0x09, qx, 0x11, qy, 0x19, qz, 0x21, qw),
+                log_time,
+            )
+            return
         if self._transform_channel is None:
             self._transform_channel = FrameTransformChannel(TRANSFORM_TOPIC, context=self._context, metadata={KIND_KEY: "transform", NAME_KEY: ""})
         self._transform_channel.log(
@@ -384,13 +662,13 @@ class McapTrialRecorder:
             channel = self._json_channel(wrench_topic(name), WRENCH_SCHEMA, "wrench", name, {"force_units": "N", "torque_units": "N m"})
             entry = self._wrench_channels[name] = (channel, json.dumps(name).encode())
             self._wrench_logs[name] = channel.base.log
-        frame = entry[1]
-        fx, fy, fz = (_json_number(v) for v in f.tolist())
-        tx, ty, tz = (_json_number(v) for v in tq.tolist())
-        self._wrench_logs[name](
-            b'{"t":%r,"frame_id":%b,"force":{"x":%b,"y":%b,"z":%b},"torque":{"x":%b,"y":%b,"z":%b}}' % (float(t), frame, fx, fy, fz, tx, ty, tz),
-            log_time,
-        )
+        numbers = (*f.tolist(), *tq.tolist())
+        # A finite sum means every value is finite (NaN and infinities propagate).
+        if math.isfinite(sum(numbers)):
+            message = _WRENCH_FINITE % (float(t), entry[1], *numbers)
+        else:
+            message = _WRENCH_ANY % (float(t), entry[1], *map(_json_number, numbers))
+        self._wrench_logs[name](message, log_time)
 
     def event(self, t: float, text: str) -> None:
         """Record a study event at ``t`` [s] as an INFO ``foxglove.Log`` on ``/events``."""
@@ -440,6 +718,7 @@ class McapTrialRecorder:
             self._writer.close()
             channels: list = [
                 *self._scalar_channels.values(),
+                *self._scalar_set_channels.values(),
                 *(channel for channel, _ in self._wrench_channels.values()),
                 *self._joint_channels.values(),
                 *self._scene_channels.values(),

@@ -13,7 +13,12 @@ File layout (one file per trial attempt)
 * ``/tf``: ``foxglove.FrameTransform`` (protobuf), the pose of a child frame in its parent
   (robot links, end effector, cameras);
 * ``/wrench/<name>``: ``hrcstudy.Wrench`` (JSON), force [N] and torque [N m];
-* ``/scalars/<name>``: ``hrcstudy.Scalar`` (JSON), ``{"t": s, "value": number or null}``;
+* ``/scalars``, ``/scalars_2``, ...: ``hrcstudy.Scalars`` (JSON, format version 2, the
+  default), ``{"t": s, "<name>": number or null, ...}``, one message per ``scalars()`` call,
+  one channel per distinct set of names (in order of first use); the names are in the
+  channel's ``hrcstudy.names`` metadata (a JSON list);
+* ``/scalars/<name>``: ``hrcstudy.Scalar`` (JSON, format version 1 and
+  ``scalar_layout="per_name"``), ``{"t": s, "value": number or null}``;
 * ``/events``: ``foxglove.Log`` (protobuf), study events at INFO level;
 * ``/camera/<name>/image``: ``foxglove.CompressedImage`` (protobuf), JPEG frames.
 
@@ -58,8 +63,10 @@ from mcap_protobuf.decoder import DecoderFactory
 
 from study.errors import StudyError
 
-FORMAT_VERSION = "1"
-"""Version of this layout, stored in the ``hrcstudy.recording`` metadata record."""
+FORMAT_VERSION = "2"
+"""Version of this layout, stored in the ``hrcstudy.recording`` metadata record. Version 1
+wrote scalars only per name (``/scalars/<name>``); version 2 adds the per-call scalar sets
+(``/scalars``, kind ``scalar_set``). The reader reads both, by channel kind."""
 
 WORLD_FRAME = "world"
 """Frame id of the world frame (z up, x forward, y the worker's left) in every message."""
@@ -75,8 +82,10 @@ REQUIRED_TRIAL_KEYS: tuple[str, ...] = ("study_id", "participant_id", "condition
 
 KIND_KEY = "hrcstudy.kind"
 NAME_KEY = "hrcstudy.name"
+NAMES_KEY = "hrcstudy.names"
+"""Channel metadata of a ``scalar_set`` channel: its scalar names as a JSON list."""
 
-ChannelKind = Literal["scalar", "skeleton_joints", "skeleton_scene", "transform", "wrench", "event", "image", "other"]
+ChannelKind = Literal["scalar", "scalar_set", "skeleton_joints", "skeleton_scene", "transform", "wrench", "event", "image", "other"]
 
 TRANSFORM_TOPIC = "/tf"
 EVENT_TOPIC = "/events"
@@ -85,6 +94,11 @@ EVENT_TOPIC = "/events"
 def scalar_topic(name: str) -> str:
     """Topic of scalar channel ``name``."""
     return f"/scalars/{name}"
+
+
+def scalar_set_topic(index: int) -> str:
+    """Topic of the ``index``-th (0-based) set of scalar names written per call."""
+    return "/scalars" if index == 0 else f"/scalars_{index + 1}"
 
 
 def skeleton_joints_topic(name: str) -> str:
@@ -121,6 +135,25 @@ SCALAR_SCHEMA: dict[str, Any] = {
 }
 """JSON schema of ``/scalars/<name>`` messages (plots in Foxglove as ``/scalars/<name>.value``)."""
 
+SCALAR_RESERVED_NAME = "t"
+"""The time key of ``hrcstudy.Scalars`` messages; a call holding a scalar of this name is
+written per name instead."""
+
+
+def scalar_set_schema(names: Iterable[str]) -> dict[str, Any]:
+    """JSON schema of a ``hrcstudy.Scalars`` channel holding ``names`` (plots as ``/scalars.<name>``)."""
+    properties: dict[str, Any] = {"t": {"type": "number", "description": "Time since the trial started [s]"}}
+    for name in names:
+        # One type per field, as for hrcstudy.Scalar (Foxglove rejects type lists).
+        properties[name] = {"type": "number", "description": "Sample value; null when not finite (JSON has no NaN)"}
+    return {
+        "title": "hrcstudy.Scalars",
+        "description": "The scalars of a trial recorded together at one time, one field per name.",
+        "type": "object",
+        "properties": properties,
+        "required": list(properties),
+    }
+
 _VECTOR3_SCHEMA: dict[str, Any] = {
     "type": "object",
     "properties": {"x": {"type": "number"}, "y": {"type": "number"}, "z": {"type": "number"}},
@@ -156,7 +189,8 @@ class ChannelInfo:
     Attributes:
         topic: MCAP topic.
         kind: what the channel holds (from its ``hrcstudy.kind`` metadata; "other" if absent).
-        name: the channel's own name (scalar name, skeleton name, camera name, ...), "" if none.
+        name: the channel's own name (scalar name, skeleton name, camera name, ...), "" if none
+            (a ``scalar_set`` channel's names are in its ``hrcstudy.names`` metadata).
         schema_name: e.g. "foxglove.SceneUpdate", "hrcstudy.Scalar".
         message_encoding: "protobuf" or "json".
         message_count: messages readable in the file.
@@ -358,7 +392,7 @@ def _scan(path: str | Path, keep: Callable[[Channel], bool] | None = None) -> _S
     return scan
 
 
-_KINDS = ("scalar", "skeleton_joints", "skeleton_scene", "transform", "wrench", "event", "image")
+_KINDS = ("scalar", "scalar_set", "skeleton_joints", "skeleton_scene", "transform", "wrench", "event", "image")
 
 
 def _kind(channel: Channel) -> ChannelKind:
@@ -487,13 +521,66 @@ def _frame(columns: dict[str, Any], scan: _Scan) -> pd.DataFrame:
     return frame
 
 
+def _set_names(channel: Channel) -> list[str]:
+    """The scalar names of a ``scalar_set`` channel (from its ``hrcstudy.names`` metadata)."""
+    return json.loads(channel.metadata.get(NAMES_KEY, "[]"))
+
+
+def _keep_scalars(names: set[str] | None) -> Callable[[Channel], bool]:
+    """Keep per-name scalar channels named in ``names`` and scalar sets holding one of them."""
+
+    def keep(channel: Channel) -> bool:
+        kind = _kind(channel)
+        if kind == "scalar":
+            return names is None or channel.metadata.get(NAME_KEY, "") in names
+        if kind == "scalar_set":
+            return names is None or not names.isdisjoint(_set_names(channel))
+        return False
+
+    return keep
+
+
 def _scalars(scan: _Scan, names: set[str] | None, wide: bool) -> pd.DataFrame:
-    decoded = _decode(scan, "scalar", names)
-    n = len(decoded)
-    t = np.fromiter((d.t for d in decoded), float, n)
-    channel = [d.channel.metadata.get(NAME_KEY, "") for d in decoded]
-    value = np.fromiter((np.nan if d.message["value"] is None else d.message["value"] for d in decoded), float, n)
-    long = _frame({"t": t, "channel": pd.Series(channel, dtype=object), "value": value}, scan)
+    """Scalars of both layouts (per name, format 1; per call, format 2) as one long table.
+
+    A per-call message expands to one row per name in the message's order, so both layouts
+    give the same rows in the same order (by time, then order of writing).
+    """
+    per_name: dict[int, str] = {}
+    per_set: set[int] = set()
+    for cid, channel in scan.channels.items():
+        kind = _kind(channel)
+        if kind == "scalar":
+            per_name[cid] = channel.metadata.get(NAME_KEY, "")
+        elif kind == "scalar_set":
+            per_set.add(cid)
+    if names is not None:
+        present = set(per_name.values()).union(*(_set_names(scan.channels[cid]) for cid in per_set))
+        missing = sorted(names - present)
+        if missing:
+            raise RecordingError(f"{scan.path}: no scalar channel named {missing}; available: {sorted(present)}")
+    start = scan.start_time_ns
+    times: list[int] = []
+    channel: list[str] = []
+    value: list[float | None] = []
+    loads = json.loads
+    for cid, log_time, data in scan.kept:
+        if cid in per_set:
+            message = loads(data)
+            for key, v in message.items():
+                if key != SCALAR_RESERVED_NAME and (names is None or key in names):
+                    times.append(log_time)
+                    channel.append(key)
+                    value.append(v)
+        elif cid in per_name:
+            times.append(log_time)
+            channel.append(per_name[cid])
+            value.append(loads(data)["value"])
+    t = (np.array(times, dtype=np.int64) - start) / 1e9 if times else np.empty(0)
+    # JSON null (a non-finite value) becomes NaN.
+    values = np.array([np.nan if v is None else v for v in value], dtype=float)
+    order = np.argsort(t, kind="stable")
+    long = _frame({"t": t[order], "channel": pd.Series(np.array(channel, dtype=object)[order] if channel else [], dtype=object), "value": values[order]}, scan)
     if not wide:
         return long
     table = long.pivot_table(index="t", columns="channel", values="value", aggfunc="last", dropna=False)
@@ -571,7 +658,7 @@ def read_scalars(path: str | Path, names: Iterable[str] | None = None, *, wide: 
     ``attrs["complete"]`` tells whether the file was closed by its writer.
     """
     wanted = _names(names)
-    return _scalars(_scan(path, _keep(["scalar"], wanted)), wanted, wide)
+    return _scalars(_scan(path, _keep_scalars(wanted)), wanted, wide)
 
 
 def read_skeletons(path: str | Path, name: str) -> SkeletonSeries:
@@ -628,7 +715,7 @@ class TrialData:
 
 def read_trial(path: str | Path) -> TrialData:
     """Read a recording's scalars, skeletons, transforms, wrenches and events in one pass."""
-    scan = _scan(path, _keep(["scalar", "skeleton_joints", "transform", "wrench", "event"]))
+    scan = _scan(path, _keep(["scalar", "scalar_set", "skeleton_joints", "transform", "wrench", "event"]))
     names = sorted({c.metadata.get(NAME_KEY, "") for c in scan.channels.values() if _kind(c) == "skeleton_joints"})
     return TrialData(
         summary=_summary(scan),

@@ -8,6 +8,7 @@ import math
 import cv2
 import foxglove.messages as fm
 import numpy as np
+import pandas as pd
 import pytest
 from google.protobuf import descriptor_pb2
 from mcap.reader import make_reader
@@ -45,12 +46,19 @@ def _jpeg(value: int) -> bytes:
     return buf.tobytes()
 
 
-@pytest.fixture
-def recorded(tmp_path):
-    """A closed recording with every channel type, and what was written into it."""
+LAYOUTS = {
+    "per_call+template": {},  # the defaults
+    "per_name+sdk": {"scalar_layout": "per_name", "protobuf_encoding": "sdk"},  # format 1's writer
+}
+
+
+@pytest.fixture(params=list(LAYOUTS))
+def recorded(tmp_path, request):
+    """A closed recording with every channel type, and what was written into it (in both
+    writer layouts: the defaults, and per-name scalars with SDK-typed protobuf messages)."""
     path = tmp_path / "trial.mcap"
-    written = {"t": [], "true": [], "est": []}
-    with McapTrialRecorder(path, START_NS, META, RecordingParams(scene_rate_hz=None)) as rec:
+    written = {"t": [], "true": [], "est": [], "layout": request.param}
+    with McapTrialRecorder(path, START_NS, META, RecordingParams(scene_rate_hz=None, **LAYOUTS[request.param])) as rec:
         for k in range(200):
             t = k / 500.0
             written["t"].append(t)
@@ -124,7 +132,7 @@ def test_round_trip_transforms_wrenches_events_images(recorded):
 
 
 def test_metadata_and_summary(recorded):
-    path, _ = recorded
+    path, written = recorded
     meta = read_metadata(path)
     assert meta["hrcstudy.trial"] == {**{k: str(v) for k, v in META.items()}, "start_time_ns": str(START_NS)}
     assert meta["hrcstudy.recording"]["joint_names"].split(",") == list(JOINTS)
@@ -132,10 +140,11 @@ def test_metadata_and_summary(recorded):
     assert summary.complete and summary.status == "finished"
     assert summary.start_time_ns == START_NS
     topics = {c.topic: c for c in summary.channels}
-    assert set(topics) == {
-        "/scalars/cap",
-        "/scalars/gamma",
-        "/scalars/inf",
+    per_call = written["layout"].startswith("per_call")
+    assert meta["hrcstudy.recording"]["format_version"] == "2"
+    assert meta["hrcstudy.recording"]["scalar_layout"] == ("per_call" if per_call else "per_name")
+    scalar_topics = {"/scalars"} if per_call else {"/scalars/cap", "/scalars/gamma", "/scalars/inf"}
+    assert set(topics) == scalar_topics | {
         "/skeleton/true/joints",
         "/skeleton/true/scene",
         "/skeleton/estimated/joints",
@@ -235,18 +244,23 @@ def test_protobuf_schemas_are_foxgloves_published_ones(recorded):
 
 
 def test_json_schemas_describe_the_messages(recorded):
-    path, _ = recorded
+    path, written = recorded
     schemas = _file_schemas(path)
     with path.open("rb") as f:
         reader = make_reader(f)
         seen = {}
-        for schema, channel, message in reader.iter_messages(topics=["/scalars/cap", "/wrench/wrist"]):
+        for schema, channel, message in reader.iter_messages(topics=["/scalars", "/scalars/cap", "/wrench/wrist"]):
             seen.setdefault(schema.name, json.loads(message.data))
-    scalar_schema = json.loads(schemas["hrcstudy.Scalar"].data)
+    scalar_name = "hrcstudy.Scalars" if written["layout"].startswith("per_call") else "hrcstudy.Scalar"
+    scalar_schema = json.loads(schemas[scalar_name].data)
     wrench_schema = json.loads(schemas["hrcstudy.Wrench"].data)
-    assert schemas["hrcstudy.Scalar"].encoding == "jsonschema"
-    assert scalar_schema["title"] == "hrcstudy.Scalar" and scalar_schema["type"] == "object"
-    assert set(seen["hrcstudy.Scalar"]) == set(scalar_schema["properties"]) == set(scalar_schema["required"])
+    assert schemas[scalar_name].encoding == "jsonschema"
+    assert scalar_schema["title"] == scalar_name and scalar_schema["type"] == "object"
+    assert set(seen[scalar_name]) == set(scalar_schema["properties"]) == set(scalar_schema["required"])
+    if scalar_name == "hrcstudy.Scalars":
+        # Foxglove plots /scalars.cap: one number field per name, beside the time.
+        assert set(scalar_schema["properties"]) == {"t", "cap", "gamma", "inf"}
+        assert seen[scalar_name]["cap"] == 5.0 and seen[scalar_name]["inf"] is None
     assert set(seen["hrcstudy.Wrench"]) == set(wrench_schema["properties"]) == set(wrench_schema["required"])
     assert set(seen["hrcstudy.Wrench"]["force"]) == {"x", "y", "z"}
     assert seen["hrcstudy.Wrench"]["frame_id"] == "wrist"
@@ -271,7 +285,9 @@ def _foxglove_can_parse(schema: dict, where: str = "") -> None:
 def test_json_schemas_are_readable_by_foxglove(recorded):
     path, _ = recorded
     schemas = _file_schemas(path)
-    for name in ("hrcstudy.Scalar", "hrcstudy.Wrench"):
+    names = [name for name in ("hrcstudy.Scalar", "hrcstudy.Scalars", "hrcstudy.Wrench") if name in schemas]
+    assert len(names) == 2
+    for name in names:
         _foxglove_can_parse(json.loads(schemas[name].data), name)
     with pytest.raises(AssertionError):  # the checker does reject what Foxglove rejects
         _foxglove_can_parse({"type": "object", "properties": {"value": {"type": ["number", "null"]}}})
@@ -309,11 +325,12 @@ def test_scene_rate_is_limited_and_raw_joints_are_not(tmp_path):
     assert counts["/skeleton/true/scene"] == 50
 
 
-def test_non_finite_joints_stay_raw_and_leave_the_scene(tmp_path):
+@pytest.mark.parametrize("encoding", ["template", "sdk"])
+def test_non_finite_joints_stay_raw_and_leave_the_scene(tmp_path, encoding):
     path = tmp_path / "nan.mcap"
     joints = _joints(0)
     joints[13] = np.nan  # left wrist lost by the pose estimator
-    with McapTrialRecorder(path, START_NS, META, RecordingParams(scene_rate_hz=None)) as rec:
+    with McapTrialRecorder(path, START_NS, META, RecordingParams(scene_rate_hz=None, protobuf_encoding=encoding)) as rec:
         rec.skeleton("estimated", 0.0, joints)
     raw = read_skeletons(path, "estimated").joints[0]
     assert np.isnan(raw[13]).all() and np.array_equal(raw[:13], joints[:13])
@@ -407,3 +424,99 @@ def test_file_is_chunked_indexed_and_readable_by_the_mcap_library(recorded):
     assert len(summary.chunk_indexes) > 1
     assert all(index.compression == "zstd" and index.message_index_offsets for index in summary.chunk_indexes)
     assert {m.name for m in summary.metadata_indexes} == {"hrcstudy.trial", "hrcstudy.recording", "hrcstudy.trial_end"}
+
+
+def _decoded(path):
+    """topic -> decoded protobuf messages (JSON channels skipped), in file order."""
+    factory = DecoderFactory()
+    out: dict[str, list] = {}
+    with path.open("rb") as f:
+        for schema, channel, _, message in make_reader(f, decoder_factories=[factory]).iter_decoded_messages():
+            if channel.message_encoding == "protobuf":
+                out.setdefault(channel.topic, []).append(message)
+    return out
+
+
+def test_template_messages_decode_as_the_sdk_messages(tmp_path):
+    """The template encoder's bytes decode to exactly the messages the SDK's typed path
+    writes, for every protobuf channel it builds (finite and partly missing skeletons,
+    several transforms, times on and off whole seconds)."""
+    paths = {}
+    for encoding in ("template", "sdk"):
+        rng = np.random.default_rng(8)
+        paths[encoding] = tmp_path / f"{encoding}.mcap"
+        with McapTrialRecorder(paths[encoding], START_NS, META, RecordingParams(scene_rate_hz=None, protobuf_encoding=encoding)) as rec:
+            for k in range(60):
+                t = 0.0 if k == 0 else k * 0.37 - 0.123456789 * (k % 3)
+                t = abs(t)
+                joints = rng.standard_normal((17, 3))
+                if k % 7 == 3:
+                    joints[rng.integers(0, 17, size=k % 5 + 1)] = np.nan
+                rec.skeleton("true", t, joints)
+                rec.skeleton("worker 2", t, -joints)
+                q = rng.standard_normal(4)
+                rec.transform("world", f"link_{k % 3}", t, rng.standard_normal(3), q / np.linalg.norm(q))
+                rec.transform("world", "ee", t, np.zeros(3), np.array([1.0, 0.0, 0.0, 0.0]))
+    template, sdk = _decoded(paths["template"]), _decoded(paths["sdk"])
+    assert set(template) == set(sdk) == {"/skeleton/true/joints", "/skeleton/true/scene", "/skeleton/worker 2/joints", "/skeleton/worker 2/scene", "/tf"}
+    for topic in sdk:
+        assert len(template[topic]) == len(sdk[topic]) == (120 if topic == "/tf" else 60)
+        for a, b in zip(template[topic], sdk[topic]):
+            # Each file's decoder generates its own classes, so compare canonical encodings
+            # (a re-serialised proto3 message drops fields equal to their defaults and orders
+            # fields by number) and, for readable failures, the text forms.
+            assert str(a) == str(b), topic
+            assert a.SerializeToString(deterministic=True) == b.SerializeToString(deterministic=True), topic
+    # The schemas are byte for byte the SDK's (checked for the default layout above too).
+    assert {k: v.data for k, v in _file_schemas(paths["template"]).items()} == {k: v.data for k, v in _file_schemas(paths["sdk"]).items()}
+
+
+def test_scalar_layouts_read_back_the_same_table(tmp_path):
+    """Per-call and per-name files give the same long and wide tables: several name sets,
+    the same set in another order, non-finite values, a name that needs JSON escaping and
+    one named like the time key."""
+    rng = np.random.default_rng(3)
+    calls = []
+    for k in range(300):
+        t = k / 500
+        # Full-precision values over a wide range of magnitudes must come back bit for bit.
+        noise = float(rng.standard_normal() * 10.0 ** rng.integers(-300, 300))
+        calls.append((t, {"cap": float(k), "gamma": math.nan if k % 11 == 0 else 0.5 * k, 'odd "%r" name': -float(k) / 3.0, "noise": noise}))
+        if k % 5 == 0:
+            calls.append((t, {"f_ergo": 1.0 + k, "f_inter": math.inf if k == 10 else 2.0}))
+        if k % 50 == 0:
+            calls.append((t, {"noise": -0.0, "gamma": 7.0, "cap": 8.0, 'odd "%r" name': 9.0}))  # same set, other order
+            calls.append((t, {"t": 3.0, "cap": 4.0}))
+    tables = {}
+    for layout in ("per_call", "per_name"):
+        path = tmp_path / f"{layout}.mcap"
+        with McapTrialRecorder(path, START_NS, META, RecordingParams(scalar_layout=layout)) as rec:
+            for t, values in calls:
+                rec.scalars(t, values)
+            rec.scalars(1.0, {})
+        tables[layout] = (read_scalars(path), read_scalars(path, ["cap", "f_inter"], wide=True), summarize(path))
+    (long_call, wide_call, summary_call), (long_name, wide_name, _) = tables["per_call"], tables["per_name"]
+    assert len(long_name) == sum(len(v) for _, v in calls)
+    pd.testing.assert_frame_equal(long_call, long_name, check_exact=True)
+    written = np.array([v["noise"] for _, v in calls if "noise" in v])
+    np.testing.assert_array_equal(long_call.loc[long_call["channel"] == "noise", "value"].to_numpy(), written)
+    pd.testing.assert_frame_equal(wide_call, wide_name, check_exact=True)
+    assert long_call["value"].isna().sum() == 28 + 1
+    topics = {c.topic: c for c in summary_call.channels}
+    # One channel per set of names; the call holding "t" went per name.
+    assert set(topics) == {"/scalars", "/scalars_2", "/scalars/t", "/scalars/cap"}
+    assert topics["/scalars"].kind == topics["/scalars_2"].kind == "scalar_set"
+    assert topics["/scalars"].message_count == 306 and topics["/scalars_2"].message_count == 60
+    with pytest.raises(RecordingError, match=r"no scalar channel named \['nope'\]"):
+        read_scalars(tmp_path / "per_call.mcap", ["nope"])
+
+
+def test_non_finite_wrench_values_read_as_nan(tmp_path):
+    path = tmp_path / "wrench.mcap"
+    with McapTrialRecorder(path, START_NS, META) as rec:
+        rec.wrench("wrist", 0.0, np.array([1.0, math.nan, 3.0]), np.array([math.inf, 0.5, -0.25]))
+        rec.wrench("wrist", 0.002, np.array([1.0, 2.0, 3.0]), np.array([0.0, 0.5, -0.25]))
+    wr = read_wrenches(path)
+    first, second = wr[["fx", "fy", "fz", "tx", "ty", "tz"]].to_numpy()
+    np.testing.assert_array_equal(first, [1.0, np.nan, 3.0, np.nan, 0.5, -0.25])
+    np.testing.assert_array_equal(second, [1.0, 2.0, 3.0, 0.0, 0.5, -0.25])

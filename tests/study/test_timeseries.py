@@ -42,13 +42,16 @@ def _write(path: Path, ticks: int, params: RecordingParams) -> None:
             rec.wrench("wrist", t, np.array([0.0, 0.0, k]), np.zeros(3))
 
 
-def test_complete_file_lists_channels_and_range(tmp_path):
+@pytest.mark.parametrize("layout", ["per_call", "per_name"])
+def test_complete_file_lists_channels_and_range(tmp_path, layout):
     path = tmp_path / "whole.mcap"
-    _write(path, 100, RecordingParams())
+    _write(path, 100, RecordingParams(scalar_layout=layout))
     assert is_complete(path)
     assert time_range(path) == (0.0, pytest.approx(0.198))
     channels = {c.topic: c for c in list_channels(path)}
-    assert channels["/scalars/k"].kind == "scalar" and channels["/scalars/k"].message_count == 100
+    topic, kind = ("/scalars", "scalar_set") if layout == "per_call" else ("/scalars/k", "scalar")
+    assert channels[topic].kind == kind and channels[topic].message_count == 100
+    assert channels[topic].schema_name == ("hrcstudy.Scalars" if layout == "per_call" else "hrcstudy.Scalar")
     assert channels["/skeleton/true/joints"].schema_name == "foxglove.PointCloud"
     assert channels["/wrench/wrist"].message_encoding == "json"
 
@@ -71,7 +74,7 @@ def test_every_cut_of_a_file_reads_a_prefix_of_it(tmp_path):
         cut_path.write_bytes(data[:offset])
         summary = summarize(cut_path)
         assert not summary.complete and summary.status in (None, "finished")
-        has_k = any(c.topic == "/scalars/k" for c in summary.channels)
+        has_k = any(c.topic == "/scalars" for c in summary.channels)
         values = read_scalars(cut_path, ["k"])["value"].to_numpy() if has_k else np.array([])
         if len(values):
             np.testing.assert_array_equal(values, np.arange(len(values)))  # no gap, no garbage
