@@ -43,6 +43,7 @@ No adjustment in the last part of the task (seed: the last 30 %, 16-22.5 s): onc
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from typing import Annotated, Literal, NamedTuple
 
 import numpy as np
@@ -53,6 +54,7 @@ from apparatus.interface import Params
 
 Positive = Annotated[float, Field(gt=0)]
 _CRITICAL_DAMPING = 2.0 * math.sqrt(200.0)
+Vec3 = tuple[float, float, float]
 
 
 class AdmittanceError(ApparatusError):
@@ -110,12 +112,18 @@ class AdmittanceController:
         self.dt = 1.0 / params.rate_hz
         self._stiffness = np.asarray(params.stiffness_n_per_m, dtype=float)
         self._inverse_damping = 1.0 / np.asarray(params.damping_n_s_per_m, dtype=float)
-        self._displacement = np.zeros(3)
+        # Plain-float copies for the per-tick path (:meth:`advance`).
+        self._k = tuple(self._stiffness.tolist())
+        self._d_inv = tuple(self._inverse_damping.tolist())
+        self._hold = params.freeze_mode == "hold"
+        self._offset = params.adjustment == "offset"
+        self._free_until = 1.0 - params.freeze_fraction
+        self._p_a = [0.0, 0.0, 0.0]
 
     @property
     def displacement(self) -> np.ndarray:
         """Current p_a [m], shape (3,) (a copy)."""
-        return self._displacement.copy()
+        return np.array(self._p_a)
 
     @property
     def time_constant_s(self) -> np.ndarray:
@@ -124,9 +132,10 @@ class AdmittanceController:
 
     def reset(self, displacement: np.ndarray | None = None) -> None:
         """Start a new trial with p_a = ``displacement`` (3,) [m] (default 0)."""
-        self._displacement = np.zeros(3) if displacement is None else np.array(displacement, dtype=float)
-        if self._displacement.shape != (3,):
-            raise AdmittanceError(f"displacement must have shape (3,), got {self._displacement.shape}")
+        p_a = np.zeros(3) if displacement is None else np.array(displacement, dtype=float)
+        if p_a.shape != (3,):
+            raise AdmittanceError(f"displacement must have shape (3,), got {p_a.shape}")
+        self._p_a = p_a.tolist()
 
     def step(
         self,
@@ -148,38 +157,60 @@ class AdmittanceController:
             progress: elapsed fraction of the task (t / T, >= 0); the last
                 ``freeze_fraction`` of it is the no-adjustment window.
         """
+        force = np.asarray(force_ergo, dtype=float) + np.asarray(force_inter, dtype=float)
+        if force.shape != (3,):
+            raise AdmittanceError(f"forces must have shape (3,), got {force.shape}")
+        position = np.asarray(position, dtype=float)
+        velocity = np.asarray(velocity, dtype=float)
+        if position.shape != (3,) or velocity.shape != (3,):
+            raise AdmittanceError(f"position and velocity must have shape (3,), got {position.shape}, {velocity.shape}")
+        p_hat, z_hat, rate, frozen = self.advance(position.tolist(), velocity.tolist(), force.tolist(), tau, progress)
+        return AdmittanceStep(
+            position=np.array(p_hat),
+            velocity=np.array(z_hat),
+            displacement=np.array(self._p_a),
+            displacement_rate=np.array(rate),
+            force=np.zeros(3) if frozen else force,
+            frozen=frozen,
+        )
+
+    def advance(
+        self,
+        position: Sequence[float],
+        velocity: Sequence[float],
+        force: Sequence[float],
+        tau: float,
+        progress: float,
+    ) -> tuple[Vec3, Vec3, Vec3, bool]:
+        """:meth:`step` on plain floats (the control loop's path; same arithmetic, same results).
+
+        Args:
+            position, velocity: p [m] and z, 3 floats each (as in :meth:`step`).
+            force: F = F_ergo + F_inter [N], 3 floats (ignored while frozen).
+            tau, progress: as in :meth:`step`.
+
+        Returns:
+            p_hat, z_hat, pdot_a (3 floats each) and whether the tick was frozen.
+        """
         if not tau > 0:
             raise AdmittanceError(f"tau must be positive, got {tau}")
         if not progress >= 0:
             raise AdmittanceError(f"progress must be >= 0, got {progress}")
-        params = self.params
-        frozen = progress >= 1.0 - params.freeze_fraction
-        if frozen:
-            force = np.zeros(3)
+        frozen = progress >= self._free_until
+        dt, p_a, k, d_inv = self.dt, self._p_a, self._k, self._d_inv
+        if frozen and self._hold:
+            rate = (0.0, 0.0, 0.0)
         else:
-            force = np.asarray(force_ergo, dtype=float) + np.asarray(force_inter, dtype=float)
-            if force.shape != (3,):
-                raise AdmittanceError(f"forces must have shape (3,), got {force.shape}")
-        if frozen and params.freeze_mode == "hold":
-            rate = np.zeros(3)
-        else:
-            rate = self._inverse_damping * (force - self._stiffness * self._displacement)
-            self._displacement = self._displacement + rate * self.dt
-        position = np.asarray(position, dtype=float)
-        velocity = np.asarray(velocity, dtype=float)
-        if params.adjustment == "offset":
-            p_hat = position + self._displacement
-            z_hat = velocity + tau * rate
-        elif frozen and params.freeze_mode == "hold":
-            p_hat, z_hat = position.copy(), velocity.copy()
-        else:
-            p_hat = position + self._displacement * self.dt
-            z_hat = velocity + rate * (self.dt / tau)
-        return AdmittanceStep(
-            position=p_hat,
-            velocity=z_hat,
-            displacement=self._displacement.copy(),
-            displacement_rate=rate,
-            force=force,
-            frozen=frozen,
-        )
+            f0, f1, f2 = (0.0, 0.0, 0.0) if frozen else force
+            rate = (d_inv[0] * (f0 - k[0] * p_a[0]), d_inv[1] * (f1 - k[1] * p_a[1]), d_inv[2] * (f2 - k[2] * p_a[2]))
+            p_a = [p_a[0] + rate[0] * dt, p_a[1] + rate[1] * dt, p_a[2] + rate[2] * dt]
+            self._p_a = p_a
+        p0, p1, p2 = position
+        z0, z1, z2 = velocity
+        r0, r1, r2 = rate
+        if self._offset:
+            return (p0 + p_a[0], p1 + p_a[1], p2 + p_a[2]), (z0 + tau * r0, z1 + tau * r1, z2 + tau * r2), rate, frozen
+        if frozen and self._hold:
+            return (p0, p1, p2), (z0, z1, z2), rate, frozen
+        g = dt / tau
+        return (p0 + p_a[0] * dt, p1 + p_a[1] * dt, p2 + p_a[2] * dt), (z0 + r0 * g, z1 + r1 * g, z2 + r2 * g), rate, frozen

@@ -95,3 +95,43 @@ def ergonomic_force(gamma_max: float, error: np.ndarray, params: ErgonomicForceP
     if region is ErgonomicRegion.SUPERVISED:
         return np.asarray(params.stiffness_n_per_m) * error
     return np.sign(error) * np.asarray(params.saturation_force_n)
+
+
+def _sign(x: float) -> float:
+    """``np.sign`` of one float (0 for +-0, NaN stays NaN)."""
+    return 1.0 if x > 0.0 else (-1.0 if x < 0.0 else (0.0 if x == 0.0 else x))
+
+
+class ErgonomicForceLaw:
+    """Eq. 17 with its parameters unpacked once: the control loop's path on plain floats.
+
+    ``law(gamma_max, ex, ey, ez)`` equals ``tuple(ergonomic_force(gamma_max, (ex, ey, ez),
+    params))`` bit for bit. ``||e||`` is summed in plain floats; only when that sum lies
+    within a relative 1e-12 of ``e_thr`` (where summation order could decide the region)
+    is it recomputed as :func:`ergonomic_region` does.
+    """
+
+    def __init__(self, params: ErgonomicForceParams) -> None:
+        self.params = params
+        self._gamma_thr = params.gamma_threshold
+        self._e_thr = params.error_threshold_m
+        self._k = params.stiffness_n_per_m
+        self._f_c = params.saturation_force_n
+        self._saturate_overlap = params.overlap == "saturate"
+
+    def __call__(self, gamma_max: float, ex: float, ey: float, ez: float) -> tuple[float, float, float]:
+        """F_ergo [N] (3 floats) for ``gamma_max`` [1] and e = (ex, ey, ez) [m]."""
+        if not math.isfinite(gamma_max):
+            raise ErgonomicForceError(f"gamma_max must be finite, got {gamma_max}")
+        norm = math.sqrt(ex * ex + ey * ey + ez * ez)
+        if abs(norm - self._e_thr) <= 1e-12 * self._e_thr:
+            error = np.array((ex, ey, ez))
+            norm = float(np.sqrt(error @ error))
+        far = norm > self._e_thr
+        if gamma_max <= self._gamma_thr and not (far and self._saturate_overlap):
+            return (0.0, 0.0, 0.0)
+        if not far:
+            k = self._k
+            return (k[0] * ex, k[1] * ey, k[2] * ez)
+        f_c = self._f_c
+        return (_sign(ex) * f_c[0], _sign(ey) * f_c[1], _sign(ez) * f_c[2])

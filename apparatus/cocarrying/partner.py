@@ -500,6 +500,16 @@ class VirtualPartner:
         self._pull_ramp = course.pull_ramp_m
         q = math.radians(params.squat_back_flexion_deg)
         self._squat_shoulder = (self.trunk * math.sin(q), self.trunk * math.cos(q))
+        # Plain floats of the models read every tick (attribute chains cost in the 500 Hz loop).
+        self._reach2 = self._reach * self._reach
+        self._max_reach_squat = params.max_reach_squat_m
+        self._max_reach_change = params.max_reach_change_m
+        self._pull_n = traits.pull_strength_n
+        self._delay_s = traits.reaction_delay_s
+        self._step_back_start = timing.step_back_start_s
+        self._lift_window = (timing.lift_start_s, timing.lift_end_s)
+        self._brick_on = timing.brick_on_s
+        self._brick_done = timing.brick_off_s + course.step_duration_s
         self._ready = False
 
     # ------------------------------------------------------------------ set-up
@@ -532,10 +542,10 @@ class VirtualPartner:
 
     def brick_offset(self, t: float) -> float:
         """Height of the brick under the partner at time t [m] (0 off the brick)."""
+        if t <= self._brick_on or t >= self._brick_done:
+            return 0.0
         c, tm = self.course, self.timing
         d = c.step_duration_s
-        if t <= tm.brick_on_s or t >= tm.brick_off_s + d:
-            return 0.0
         return c.brick_height_m * (_min_jerk((t - tm.brick_on_s) / d) - _min_jerk((t - tm.brick_off_s) / d))
 
     def _line(self, t: float) -> float | None:
@@ -557,11 +567,12 @@ class VirtualPartner:
         w = hz - (self.hip_height + brick)
         sx, sz = self._squat_shoulder
         dx = u - sx
-        if dx * dx >= self._reach * self._reach:
-            return self.params.max_reach_squat_m if w < sz else 0.0
-        lowest = sz - math.sqrt(self._reach * self._reach - dx * dx)
+        reach2 = self._reach2
+        if dx * dx >= reach2:
+            return self._max_reach_squat if w < sz else 0.0
+        lowest = sz - math.sqrt(reach2 - dx * dx)
         drop = lowest - w
-        return 0.0 if drop <= 0.0 else min(drop, self.params.max_reach_squat_m)
+        return 0.0 if drop <= 0.0 else min(drop, self._max_reach_squat)
 
     # ------------------------------------------------------------------ posture
 
@@ -649,8 +660,9 @@ class VirtualPartner:
         """Posture, ergonomic index and wrist displacement with the hand on the handle (3,) [m]."""
         if not self._ready:
             raise PartnerError("call reset() before observe()")
-        u = self.pelvis[0] - float(handle[0])
-        w = float(handle[2]) - self.pelvis[2]
+        hx, _, hz = np.asarray(handle, dtype=float).tolist()
+        u = self.pelvis[0] - hx
+        w = hz - self.pelvis[2]
         q1, q2, q3, short = self._newton(self._q1, u, w)
         self._q1 = q1
         self.q = (q1, q2, q3)
@@ -691,8 +703,9 @@ class VirtualPartner:
         """
         if not self._ready:
             raise PartnerError("call reset() before update()")
-        hx, hy, hz = float(handle[0]), float(handle[1]), float(handle[2])
-        deficit = self.base_clearance_deficit(base) if self.obstacles_on else 0.0
+        hx, hy, hz = np.asarray(handle, dtype=float).tolist()
+        obstacles_on = self.obstacles_on
+        deficit = _overlap(self._rects, base, self.base_size_m, self._look_ahead, self._clearance) if obstacles_on else 0.0
         # Ring buffer of what the partner perceived: the oldest entry is one delay old.
         seen, i = self._seen, self._seen_index
         seen[i] = (hx, hy, hz, deficit)
@@ -704,7 +717,7 @@ class VirtualPartner:
         # Compliance: move the body so that the wrist goes where F_ergo points.
         gain = self._compliance_dt
         relax = self._relax
-        lim = self.params.max_reach_change_m
+        lim = self._max_reach_change
         reach = self.reach_change_m * (1.0 - relax) - gain * float(f_ergo[0])
         self.reach_change_m = -lim if reach < -lim else (lim if reach > lim else reach)
         squat = self.squat_m * (1.0 - relax) - gain * float(f_ergo[2])
@@ -713,7 +726,7 @@ class VirtualPartner:
         # Stance: follow the handle as seen one reaction delay ago.
         pelvis, vmax = self.pelvis, self._vmax
         target_x = sx + self.preferred_reach_m + self.reach_change_m
-        line = self._line(t) if t >= self.timing.step_back_start_s else None
+        line = self._line(t) if t >= self._step_back_start else None
         if line is not None and target_x < line:
             target_x = line
         step_x = (target_x - pelvis[0]) * self._k_stance
@@ -723,18 +736,18 @@ class VirtualPartner:
         if line is not None and pelvis[0] < line:
             pelvis[0] = line
         t_next = t + dt
-        brick = self.brick_offset(t_next)
+        brick = 0.0 if t_next <= self._brick_on or t_next >= self._brick_done else self.brick_offset(t_next)
         self.reach_squat_m += (self._reach_drop(hx, hz, brick) - self.reach_squat_m) * self._k_stance
         pelvis[2] = self.hip_height + brick + self.squat_m - self.reach_squat_m
 
         # Voluntary forces (cluttered course only), through the delay and a first-order rise.
         vol = self.voluntary
         k = self._k_force
-        if self.obstacles_on:
-            pull = self.traits.pull_strength_n
-            target_x = pull * min(1.0, seen_deficit / self._pull_ramp)
-            lag = t - self.traits.reaction_delay_s
-            target_z = self._lift_n if self.timing.lift_start_s <= lag < self.timing.lift_end_s else 0.0
+        if obstacles_on:
+            target_x = self._pull_n * min(1.0, seen_deficit / self._pull_ramp)
+            lag = t - self._delay_s
+            lift_start, lift_end = self._lift_window
+            target_z = self._lift_n if lift_start <= lag < lift_end else 0.0
             vol[0] += (target_x - vol[0]) * k
             vol[2] += (target_z - vol[2]) * k
 

@@ -62,7 +62,7 @@ from pydantic import Field, model_validator
 from apparatus.cocarrying.admittance import AdmittanceController, AdmittanceParams
 from apparatus.cocarrying.demonstration import Demonstration, load_shipped_demonstration, read_csv
 from apparatus.cocarrying.dmp import DmpParams, RiemannianDmp, reachability, similarity
-from apparatus.cocarrying.ergonomic_force import ErgonomicForceParams, ergonomic_force
+from apparatus.cocarrying.ergonomic_force import ErgonomicForceLaw, ErgonomicForceParams
 from apparatus.cocarrying.partner import (
     CourseParams,
     CourseTiming,
@@ -489,28 +489,36 @@ class CoCarryingStation:
         orientation turned about world z by the heading change of the box axis of that
         frame; the rate is that heading's derivative, ``(a x (w x a))_z / |a_xy|^2``.
         """
-        aw, ax_, ay_, az_ = float(dmp_quat[0]), float(dmp_quat[1]), float(dmp_quat[2]), float(dmp_quat[3])
+        target, rate = self._ee_target_floats(np.asarray(dmp_quat, dtype=float), np.asarray(omega, dtype=float))
+        if rate is None:
+            return np.array(target), omega
+        return np.array(target), np.array([0.0, 0.0, rate])
+
+    def _ee_target_floats(self, dmp_quat: np.ndarray, omega: np.ndarray) -> tuple[tuple[float, ...], float | None]:
+        """:meth:`ee_target` as floats: the quaternion (4 floats) and, for ``"heading_only"``, the yaw rate
+        [rad/s] (None for ``"demonstrated"``, whose angular velocity is ``omega`` unchanged)."""
+        aw, ax_, ay_, az_ = dmp_quat.tolist()
         bw, bx, by, bz = self._grasp_floats
         w = aw * bw - ax_ * bx - ay_ * by - az_ * bz
         x = aw * bx + ax_ * bw + ay_ * bz - az_ * by
         y = aw * by - ax_ * bz + ay_ * bw + az_ * bx
         z = aw * bz + ax_ * by - ay_ * bx + az_ * bw
         if self._demonstrated:
-            return np.array([w, x, y, z]), omega
+            return (w, x, y, z), None
         # box axis = third column of R(q)
         ax = 2.0 * (x * z + w * y)
         ay = 2.0 * (y * z - w * x)
         heading = math.atan2(ay, ax) - self._heading0
         hw, hz = math.cos(0.5 * heading), math.sin(0.5 * heading)
         h = self._home_floats
-        out = np.array([hw * h[0] - hz * h[3], hw * h[1] - hz * h[2], hw * h[2] + hz * h[1], hw * h[3] + hz * h[0]])
+        out = (hw * h[0] - hz * h[3], hw * h[1] - hz * h[2], hw * h[2] + hz * h[1], hw * h[3] + hz * h[0])
         az = 1.0 - 2.0 * (x * x + y * y)
-        wx, wy, wz = float(omega[0]), float(omega[1]), float(omega[2])
+        wx, wy, wz = omega.tolist()
         dax = wy * az - wz * ay
         day = wz * ax - wx * az
         horizontal = ax * ax + ay * ay
         rate = (ax * day - ay * dax) / horizontal if horizontal > 1e-12 else 0.0
-        return out, np.array([0.0, 0.0, rate])
+        return out, rate
 
     def start_trial(
         self, subject: Subject, traits: PartnerTraits, settings: CoCarryingConditionSettings, timing: CourseTiming
@@ -577,6 +585,12 @@ class CoCarryingTrial:
         self._jac = np.empty((6, 9))
         self._twist = np.zeros(6)
         self._zero3 = np.zeros(3)
+        self._f_ergo_law = ErgonomicForceLaw(spec.ergonomic_force)
+        self._inverse_tau = 1.0 / self.tau
+        # MjData's array attributes are views built on every access; keep them.
+        self._site_xpos = self.data.site_xpos
+        self._qpos = self.data.qpos
+        self._handle_site = self.robot.handle_site
         self.k = 0
         self.t = 0.0
         self._transform_every = max(1, int(round(1.0 / (spec.transform_rate_hz * self.dt))))
@@ -607,33 +621,47 @@ class CoCarryingTrial:
         position, quat = robot.ee_pose(data)
         robot.ee_jacobian(data, self._jac)
         f_inter, torque = robot.wrist_wrench(data)
-        handle = data.site_xpos[robot.handle_site].copy()
+        handle = self._site_xpos[self._handle_site].copy()
         posture = partner.observe(handle)
         p = dmp.position
         velocity = dmp.velocity
         if self.adaptive:
-            f_ergo = ergonomic_force(posture.gamma_max, np.array(posture.e_world), self.spec.ergonomic_force)
+            # Plain floats, the same operations as AdmittanceController.step on arrays.
+            ex, ey, ez = posture.e_world
+            fe0, fe1, fe2 = fe = self._f_ergo_law(posture.gamma_max, ex, ey, ez)
+            fi0, fi1, fi2 = f_inter.tolist()
             tau = self.tau
-            step = self.admittance.step(p, velocity * tau, f_ergo, f_inter, tau, t * self._inverse_duration)
-            if step.frozen:
-                f_ergo = self._zero3
-            p_hat = step.position
-            v_hat = step.velocity * (1.0 / tau)
+            v0, v1, v2 = velocity.tolist()
+            p_hat, z_hat, _, frozen = self.admittance.advance(
+                p.tolist(), (v0 * tau, v1 * tau, v2 * tau), (fe0 + fi0, fe1 + fi1, fe2 + fi2), tau, t * self._inverse_duration
+            )
+            f_ergo = self._zero3 if frozen else np.array(fe)
+            p_hat = np.array(p_hat)
+            inverse_tau = self._inverse_tau
+            twist = self._twist
+            twist[0], twist[1], twist[2] = z_hat[0] * inverse_tau, z_hat[1] * inverse_tau, z_hat[2] * inverse_tau
         else:
             f_ergo = self._zero3
             p_hat = p
-            v_hat = velocity
-        target_quat, omega = self.station.ee_target(dmp.quaternion, dmp.angular_velocity)
-        twist = self._twist
-        twist[:3] = v_hat
-        twist[3:] = omega
-        q = data.qpos.copy()
+            twist = self._twist
+            twist[:3] = velocity
+        omega = dmp.angular_velocity
+        target, rate = self.station._ee_target_floats(dmp.quaternion, omega)
+        target_quat = np.array(target)
+        if rate is None:
+            twist[3:] = omega
+        else:
+            twist[5] = rate  # twist[3:5] stay 0 (heading only)
+        q = self._qpos.copy()
         command = self.controller.solve(q, self._jac, position, quat, p_hat, target_quat, twist, self._q_def[k], self._q_def_rate[k])
         if not command.secondary_ok:
             self.fallbacks += 1
         self.qdot_command = command.qdot
         robot.command_velocity(data, command.qdot)
-        self.hand = partner.update(handle, (float(q[0]), float(q[1]), float(q[2])), (float(f_ergo[0]), float(f_ergo[1]), float(f_ergo[2])))
+        q0, q1, q2 = q.tolist()[:3]
+        if f_ergo is self._zero3:
+            fe = (0.0, 0.0, 0.0)
+        self.hand = partner.update(handle, (q0, q1, q2), fe)
         robot.apply_handle_wrench(data, np.array(self.hand))
         mujoco.mj_step2(model, data)
         dmp.step(self.dt)

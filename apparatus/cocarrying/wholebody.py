@@ -64,6 +64,10 @@ from apparatus.interface import Params
 
 N_DOF = 9
 YAW_DOF = 2
+_TWO_PI = 2.0 * math.pi
+_CONJUGATE = np.array([1.0, -1.0, -1.0, -1.0])
+# The ufunc np.clip ends in, without its Python wrappers (about 1 us a call); np.clip where absent.
+_clip = getattr(getattr(getattr(np, "_core", None), "umath", None), "clip", None) or np.clip
 #: DAQP primal feasibility tolerance: bounds and equalities hold to about this [rad/s].
 PRIMAL_TOLERANCE = 1e-11
 
@@ -165,11 +169,35 @@ class WholeBodyController:
         self._secondary = daqp.Model()
         self._settings = {"primal_tol": PRIMAL_TOLERANCE}
         self._ready = False
+        # Per-tick work buffers (the hot path allocates only what it returns). DAQP keeps
+        # pointers to the arrays passed to setup/update and re-reads them on every
+        # update, so overwriting them in place before each update is safe.
+        self._neg_limit = -qdot_limit
+        self._weighted = np.empty((6, N_DOF)).T  # (9, 6) laid out as ``jacobian.T * w1`` is
+        self._hessian = np.empty((N_DOF, N_DOF))
+        self._hessian_diagonal = self._hessian.reshape(-1)[:: N_DOF + 1]
+        self._gradient = np.empty(N_DOF)
+        self._reference = np.empty(N_DOF)
+        self._bupper = np.empty(N_DOF + 6)
+        self._blower = np.empty(N_DOF + 6)
+        self._bupper_joints, self._bupper_task = self._bupper[:N_DOF], self._bupper[N_DOF:]
+        self._blower_joints, self._blower_task = self._blower[:N_DOF], self._blower[N_DOF:]
+        self._inverse = np.empty(4)
+        self._relative = np.empty(4)
+        self._remainder = math.remainder
+        self._posture_gain = params.posture_gain_per_s
+        # x * 1.0 == x for every float, so unit gains and weights (the defaults) are skipped.
+        self._unit_posture_gain = self._posture_gain == 1.0
+        self._unit_w3 = bool(np.all(self._w3 == 1.0))
+        self._limits = np.stack([q_lower, q_upper])  # (2, 9)
 
     def velocity_bounds(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Lower and upper joint-velocity bounds at ``q`` (9,): velocity limits and position limits over one tick."""
-        lower = np.maximum(-self.qdot_limit, (self.q_lower - q) * self._scale)
-        upper = np.minimum(self.qdot_limit, (self.q_upper - q) * self._scale)
+        bounds = np.subtract(self._limits, q)  # rows q_lower - q, q_upper - q (a new array per call)
+        bounds *= self._scale
+        lower, upper = bounds
+        np.maximum(self._neg_limit, lower, out=lower)
+        np.minimum(self.qdot_limit, upper, out=upper)
         # Beyond a limit (a servo overshoot) the bounds demand motion back; where that would
         # need more than the velocity limit, they become "full speed back".
         np.maximum(upper, lower, out=upper)
@@ -203,16 +231,23 @@ class WholeBodyController:
             raise WholeBodyError(
                 f"expected q (9,), jacobian (6, 9), q_default (9,); got {q.shape}, {jacobian.shape}, {q_default.shape}"
             )
-        error = pose_error(position, quat, target_position, target_quat)
+        # Same operations, in the same order, as the plain expressions in the comments
+        # (bit-identical results); only the temporaries are reused.
+        error = np.empty(6)  # pose_error(position, quat, target_position, target_quat)
+        np.subtract(target_position, position, out=error[:3])
+        np.multiply(quat, _CONJUGATE, out=self._inverse)  # mju_negQuat: negation is exact
+        mujoco.mju_mulQuat(self._relative, target_quat, self._inverse)
+        mujoco.mju_quat2Vel(error[3:], self._relative, 1.0)
         task_velocity = target_velocity + self._k * error
         lower, upper = self.velocity_bounds(q)
 
-        weighted = jacobian.T * self._w1  # (9, 6): J^T W1
-        hessian = weighted @ jacobian
-        hessian.flat[:: N_DOF + 1] += self._damping
-        gradient = -(weighted @ task_velocity)
+        weighted = np.multiply(jacobian.T, self._w1, out=self._weighted)  # (9, 6): J^T W1
+        hessian = np.dot(weighted, jacobian, out=self._hessian)
+        self._hessian_diagonal += self._damping
+        gradient = np.dot(weighted, task_velocity, out=self._gradient)  # -(J^T W1 xdot)
+        np.negative(gradient, out=gradient)
         if self._ready:
-            self._primary.update(H=hessian, f=gradient, bupper=upper, blower=lower, sense=self._cold)
+            self._primary.update(hessian, gradient, None, upper, lower, self._cold)  # H, f, A, bupper, blower, sense
         else:
             self._primary.setup(hessian, gradient, self._no_rows, upper, lower, self._cold)
             self._primary.settings = self._settings
@@ -220,21 +255,26 @@ class WholeBodyController:
         if flag < 1:
             raise WholeBodyError(f"primary QP failed with DAQP exit flag {flag}")
         # Exactly inside the bounds, so that qdot_1 is a feasible point of the second level.
-        qdot_primary = np.clip(qdot_primary, lower, upper)
+        _clip(qdot_primary, lower, upper, out=qdot_primary)
 
         posture_error = q_default - q
-        posture_error[YAW_DOF] = math.remainder(posture_error[YAW_DOF], 2.0 * math.pi)
-        qdot_posture = self.params.posture_gain_per_s * posture_error
+        posture_error[YAW_DOF] = self._remainder(posture_error[YAW_DOF], _TWO_PI)
+        qdot_posture = posture_error if self._unit_posture_gain else self._posture_gain * posture_error
         if q_default_velocity is not None:
             qdot_posture += q_default_velocity
-        qdot_posture *= self._w3
+        if not self._unit_w3:
+            qdot_posture *= self._w3
 
-        task_motion = jacobian @ qdot_primary
-        bupper = np.concatenate([upper, task_motion])
-        blower = np.concatenate([lower, task_motion])
-        reference = -(qdot_primary + qdot_posture)
+        bupper, blower = self._bupper, self._blower  # [upper, J qdot_1], [lower, J qdot_1]
+        self._bupper_joints[:] = upper
+        self._blower_joints[:] = lower
+        np.dot(jacobian, qdot_primary, out=self._bupper_task)
+        self._blower_task[:] = self._bupper_task
+        reference = np.add(qdot_primary, qdot_posture, out=self._reference)  # -(qdot_1 + qdot_post)
+        np.negative(reference, out=reference)
         if self._ready:
-            self._secondary.update(H=self._identity, f=reference, A=jacobian, bupper=bupper, blower=blower, sense=self._cold_eq)
+            # H = I never changes: DAQP keeps its factorisation (an identity) from setup.
+            self._secondary.update(None, reference, jacobian, bupper, blower, self._cold_eq)
         else:
             self._secondary.setup(self._identity, reference, jacobian, bupper, blower, self._cold_eq)
             self._secondary.settings = self._settings
@@ -245,13 +285,5 @@ class WholeBodyController:
         secondary_ok = flag >= 1
         if not secondary_ok:
             qdot = qdot_primary.copy()
-        return WholeBodyCommand(
-            qdot=qdot,
-            qdot_primary=qdot_primary,
-            qdot_posture=qdot_posture,
-            task_velocity=task_velocity,
-            task_error=error,
-            lower=lower,
-            upper=upper,
-            secondary_ok=secondary_ok,
-        )
+        # qdot, qdot_primary, qdot_posture, task_velocity, task_error, lower, upper, secondary_ok
+        return WholeBodyCommand(qdot, qdot_primary, qdot_posture, task_velocity, error, lower, upper, secondary_ok)
