@@ -137,6 +137,9 @@ class Recorder(Protocol):
     def event(self, t: float, text: str) -> None:
         """Record a study event on the trial's time line."""
 
+    def image(self, name: str, t: float, jpeg_bytes: bytes, frame_id: str) -> None:
+        """Record a JPEG camera frame of camera ``name`` (a real camera's view)."""
+
 
 class NullRecorder:
     """A :class:`Recorder` that keeps nothing (for callers that need no time series)."""
@@ -154,6 +157,9 @@ class NullRecorder:
         return None
 
     def event(self, t: float, text: str) -> None:
+        return None
+
+    def image(self, name: str, t: float, jpeg_bytes: bytes, frame_id: str) -> None:
         return None
 
 

@@ -118,6 +118,7 @@ class Clip:
         joints_relative: ``(T, 17, 3)`` lifted camera-frame joints relative to the pelvis [m].
         joints_world: ``(T, 17, 3)`` world-frame joints [m].
         cap: CAP of the middle frame.
+        jpeg: the kept camera frames as JPEG bytes, for the trial's recording.
     """
 
     t_s: np.ndarray
@@ -125,6 +126,7 @@ class Clip:
     joints_relative: np.ndarray
     joints_world: np.ndarray
     cap: CapResult
+    jpeg: tuple[bytes, ...] = ()
 
 
 @dataclass(frozen=True)
@@ -271,7 +273,8 @@ class GolaRealStation:
             if not np.isfinite(cap.total):
                 continue
             times = np.array([f.t_s for f in frames[s.warmup_frames:]])
-            return Clip(times - times[0], kept, relative, world, cap)
+            jpeg = tuple(_jpeg(f.image) for f in frames[s.warmup_frames:])
+            return Clip(times - times[0], kept, relative, world, cap, jpeg)
         raise GolaRealError(
             f"no usable clip in capture_attempts = {s.capture_attempts} captures from camera_source {s.camera_source}: no frame showed all 17 joints "
             f"above keypoint_model.confidence_threshold = {s.keypoint_model.confidence_threshold} with a finite CAP; check the camera's view of the worker"
@@ -369,8 +372,9 @@ class GolaRealStation:
             raise GolaRealError(f"run_trial before prepare for participant {key[0]}, condition {key[1]!r}")
         self.ik.reset()
         placement, clip = self._cycle(*self._poses[key])
-        for t, frame in zip(clip.t_s, clip.joints_world):
+        for t, frame, jpeg in zip(clip.t_s, clip.joints_world, clip.jpeg):
             recorder.skeleton("estimated", float(t), frame)
+            recorder.image("camera", float(t), jpeg, "camera")
         recorder.transform("world", "board", 0.0, placement.face_m, placement.quaternion_wxyz)
         scalars = {"cap": float(clip.cap.total)} | {f"cap_{p}": float(getattr(clip.cap, p)) for p in CAP_PARTS}
         recorder.scalars(0.0, scalars)
@@ -386,3 +390,13 @@ class GolaRealStation:
 
 
 __all__ = ["BoardPlacement", "CAP_PARTS", "Clip", "GolaRealError", "GolaRealStation", "Operator", "OperatorRequest", "console_operator"]
+
+
+def _jpeg(image: np.ndarray, quality: int = 85) -> bytes:
+    """A BGR frame (H, W, 3) as JPEG bytes (what the MCAP recording stores)."""
+    import cv2
+
+    ok, buf = cv2.imencode(".jpg", image, [cv2.IMWRITE_JPEG_QUALITY, quality])
+    if not ok:
+        raise GolaRealError("could not encode a camera frame as JPEG")
+    return buf.tobytes()

@@ -27,6 +27,7 @@ class CheckingRecorder:
 
     def __init__(self):
         self.calls = 0
+        self.images = 0
 
     def _t(self, t):
         assert np.isfinite(t) and t >= 0.0
@@ -53,6 +54,11 @@ class CheckingRecorder:
     def event(self, t, text):
         self._t(t)
         assert isinstance(text, str) and text
+
+    def image(self, name, t, jpeg_bytes, frame_id):
+        self._t(t)
+        assert bytes(jpeg_bytes[:3]) == b"\xff\xd8\xff" and frame_id
+        self.images += 1
 
 
 def _scripted() -> tuple[Apparatus, list[tuple[str, ConditionSettings]]]:

@@ -263,3 +263,26 @@ def test_fake_transport_refuses_use_before_connect():
         t = FakeTransport()
         t.connect()
         t.move_board(np.zeros(6), 1.0)
+
+
+def test_a_real_trial_records_its_camera_frames_as_compressed_images(tmp_path):
+    import time
+
+    from apparatus.interface import Subject, TrialSpec
+    from study.recording import McapTrialRecorder
+    from study.timeseries import read_images, read_skeletons
+
+    station, conditions = fake_lab_station()
+    subject = Subject("S01", 0, "female", 1.65, 60.0, None)
+    name, settings = conditions[0]  # fixed
+    station.enrol(subject, np.random.default_rng(0), tmp_path)
+    station.prepare(subject, name, settings, np.random.default_rng(1), tmp_path)
+    path = tmp_path / "trial.mcap"
+    meta = {"study_id": "lab", "participant_id": "S01", "condition": name, "repetition": "1", "attempt": "1", "seed": "0"}
+    with McapTrialRecorder(path, time.time_ns(), meta) as recorder:
+        station.run_trial(TrialSpec(subject, name, settings, 1, 1), np.random.default_rng(2), recorder, tmp_path)
+    station.close()
+    images = read_images(path, "camera")
+    skeletons = read_skeletons(path, "estimated")
+    assert len(images) == station.spec.frames_per_cycle == len(skeletons.t)
+    assert all(im.data[:3] == b"\xff\xd8\xff" and im.format == "jpeg" for im in images)
