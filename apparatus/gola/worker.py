@@ -403,7 +403,7 @@ def sagittal_points(dims: BodyDimensions, x: np.ndarray, board_y: float) -> _Poi
     st, sn, sf, sa, sr, se, sh, ss, sn = (sin[:, i] for i in (0, 1, 2, 3, 4, 5, 6, 8, 9))
     ct, cf, ca, cr, ce, ch, cs, cn = (cos[:, i] for i in (0, 2, 3, 4, 5, 6, 8, 9))
     px = x[:, 0]
-    knee_dx, knee_dz = dims.thigh * sh, -dims.thigh * ch
+    knee_dx = dims.thigh * sh
     ankle_dx = knee_dx + dims.shank * ss
     pz = dims.ankle_height + dims.thigh * ch + dims.shank * cs
     ankle_x = px + ankle_dx

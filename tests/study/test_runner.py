@@ -13,7 +13,7 @@ import pytest
 
 from apparatus.scripted import ScriptedApparatus
 from study.errors import StudyError
-from study.loading import load_protocol, load_protocol_text
+from study.loading import load_protocol_text
 from study.runner import run_study
 from study.store import open_store
 from study.tables import tidy
