@@ -55,6 +55,8 @@ from apparatus.cocarrying.demonstration import Demonstration
 from apparatus.errors import ApparatusError
 from apparatus.interface import Params
 
+_add_reduce = np.add.reduce
+
 AXIS_UNDEFINED_BELOW = 5e-7
 """|sin(θ/2)| below which the rotation axis is undefined and the previous one is kept [1]."""
 AXIS_SCALING_MIN_RAD = 1e-6
@@ -369,6 +371,9 @@ class RiemannianDmp:
         self._weights_t = np.ascontiguousarray(self.weights.T)  # (7, N) for one dot per step
         self._psi = np.empty(self.centers.shape[0])
         self._forcing = np.empty(7)
+        # params is frozen: the per-step gains once, as floats (same products as per step)
+        self._ac, self._abc = params.alpha_c, params.alpha_c * params.beta_c
+        self._ar, self._abr = params.alpha_r, params.alpha_r * params.beta_r
         self._dt_cached = -1.0
         self._tau_cached = -1.0
         self._decay = 1.0
@@ -586,16 +591,26 @@ class RiemannianDmp:
         np.multiply(psi, self._neg_h, out=psi)
         np.exp(psi, out=psi)
         np.dot(self._weights_t, psi, out=self._forcing)
-        inv = 1.0 / psi.sum()
+        inv = 1.0 / _add_reduce(psi)  # = psi.sum() without its Python-level wrapper
         f = self._forcing.tolist()
-        prm = self.params
 
         # eq 1: position x, y, z and angle θ
-        ac, abc = prm.alpha_c, prm.alpha_c * prm.beta_c
-        y, z, g = self._y, self._z, self._g
-        for i in range(4):
-            z[i] += (abc * (g[i] - y[i]) - ac * z[i] + f[i] * inv) * k
-            y[i] += z[i] * k
+        ac, abc = self._ac, self._abc
+        # unrolled over the four channels (same operations, same order as a loop)
+        y0, y1, y2, y3 = self._y
+        z0, z1, z2, z3 = self._z
+        g0, g1, g2, g3 = self._g
+        f0, f1, f2, f3, f4, f5, f6 = f
+        z0 += (abc * (g0 - y0) - ac * z0 + f0 * inv) * k
+        z1 += (abc * (g1 - y1) - ac * z1 + f1 * inv) * k
+        z2 += (abc * (g2 - y2) - ac * z2 + f2 * inv) * k
+        z3 += (abc * (g3 - y3) - ac * z3 + f3 * inv) * k
+        y0 += z0 * k
+        y1 += z1 * k
+        y2 += z2 * k
+        y3 += z3 * k
+        self._y = [y0, y1, y2, y3]
+        self._z = [z0, z1, z2, z3]
 
         # eq 2 on S² via the log map (see module docstring)
         vx, vy, vz = self._v
@@ -612,9 +627,9 @@ class RiemannianDmp:
         else:
             ux, uy, uz = self._antipodal_direction()
         fs = self._axis_scale * inv
-        fx, fy, fz = f[4] * fs, f[5] * fs, f[6] * fs
+        fx, fy, fz = f4 * fs, f5 * fs, f6 * fs
         fv = fx * vx + fy * vy + fz * vz
-        ar, abr = prm.alpha_r, prm.alpha_r * prm.beta_r
+        ar, abr = self._ar, self._abr
         lx += (abr * ux - ar * lx + fx - fv * vx) * k
         ly += (abr * uy - ar * ly + fy - fv * vy) * k
         lz += (abr * uz - ar * lz + fz - fv * vz) * k
@@ -758,6 +773,31 @@ class RiemannianDmp:
                 rate * vy + sn * dy + vc * (vz * dx - vx * dz),
                 rate * vz + sn * dz + vc * (vx * dy - vy * dx),
             ]
+        )
+
+    def reference_floats(self) -> tuple[float, ...]:
+        """The reference state as 13 Python floats, for a control loop that allocates no arrays.
+
+        ``(p_x, p_y, p_z, ṗ_x, ṗ_y, ṗ_z, q_w, q_x, q_y, q_z, ω_x, ω_y, ω_z)``: the values of
+        :attr:`position` [m], :attr:`velocity` [m/s], :attr:`quaternion` (w-x-y-z) and
+        :attr:`angular_velocity` [rad/s], bit for bit (the same operations).
+        """
+        y0, y1, y2, theta = self._y
+        z0, z1, z2, z3 = self._z
+        vx, vy, vz = self._v
+        lx, ly, lz = self._lam
+        r = 1.0 / self._tau
+        half = 0.5 * theta
+        s = math.sin(half)
+        dx, dy, dz = lx * r, ly * r, lz * r
+        rate, sn, vc = z3 * r, math.sin(theta), 1.0 - math.cos(theta)
+        return (
+            y0, y1, y2,
+            z0 * r, z1 * r, z2 * r,
+            math.cos(half), s * vx, s * vy, s * vz,
+            rate * vx + sn * dx + vc * (vy * dz - vz * dy),
+            rate * vy + sn * dy + vc * (vz * dx - vx * dz),
+            rate * vz + sn * dz + vc * (vx * dy - vy * dx),
         )
 
     @property

@@ -231,6 +231,10 @@ class MobileManipulator:
     payload_mass_kg: float
     payload_weight_n: np.ndarray
 
+    def __post_init__(self) -> None:
+        # the weight as floats for the per-tick torque compensation (frozen: bypass __setattr__)
+        object.__setattr__(self, "_weight_floats", tuple(float(v) for v in self.payload_weight_n))
+
     def new_data(self, q: np.ndarray | None = None) -> mujoco.MjData:
         """A fresh ``MjData`` at rest at ``q`` (shape (9,); default :attr:`home`)."""
         data = mujoco.MjData(self.model)
@@ -296,16 +300,21 @@ class MobileManipulator:
         """
         rot = data.site_xmat[self.ft_site].reshape(3, 3)
         readings = data.sensordata[self.force_adr : self.force_adr + 9].reshape(3, 3)  # force, torque, accelerometer
-        weight = self.payload_weight_n
-        lever = data.subtree_com[self.ft_body] - data.site_xpos[self.ft_site]
         if compensation == "inertial":
             # payload_com shares the ft site's orientation, so site-frame values combine.
             force = rot @ (self.payload_mass_kg * readings[2] - readings[0])
         elif compensation == "static":
-            force = -(rot @ readings[0]) - weight
+            force = -(rot @ readings[0]) - self.payload_weight_n
         else:
             raise RobotModelError(f"compensation must be 'inertial' or 'static', got {compensation!r}")
-        torque = -(rot @ readings[1]) - _cross(lever, weight)
+        # The lever arm and r x m g on Python floats: the same IEEE operations as numpy's
+        # elementwise ones (bit-identical), without a dozen numpy-scalar round trips.
+        cx, cy, cz = data.subtree_com[self.ft_body].tolist()
+        sx, sy, sz = data.site_xpos[self.ft_site].tolist()
+        lx, ly, lz = cx - sx, cy - sy, cz - sz
+        wx, wy, wz = self._weight_floats
+        tx, ty, tz = (-(rot @ readings[1])).tolist()
+        torque = np.array((tx - (ly * wz - lz * wy), ty - (lz * wx - lx * wz), tz - (lx * wy - ly * wx)))
         return force, torque
 
     def apply_handle_wrench(self, data: mujoco.MjData, force: np.ndarray, torque: np.ndarray | None = None) -> None:
@@ -317,12 +326,27 @@ class MobileManipulator:
         sees Cartesian external forces only.
         """
         force = np.asarray(force, dtype=float)
-        lever = data.site_xpos[self.handle_site] - data.xipos[self.box_body]
-        moment = _cross(lever, force)
         if torque is not None:
-            moment = moment + np.asarray(torque, dtype=float)
-        data.xfrc_applied[self.box_body, :3] = force
-        data.xfrc_applied[self.box_body, 3:] = moment
+            torque = np.asarray(torque, dtype=float)
+        if force.shape != (3,) or (torque is not None and torque.shape != (3,)):
+            # other shapes: the original numpy path, whatever it does with them
+            lever = data.site_xpos[self.handle_site] - data.xipos[self.box_body]
+            moment = _cross(lever, force)
+            if torque is not None:
+                moment = moment + np.asarray(torque, dtype=float)
+            data.xfrc_applied[self.box_body, :3] = force
+            data.xfrc_applied[self.box_body, 3:] = moment
+            return
+        # Python floats: the same IEEE operations as the elementwise numpy ones (bit-identical).
+        fx, fy, fz = force.tolist()
+        hx, hy, hz = data.site_xpos[self.handle_site].tolist()
+        bx, by, bz = data.xipos[self.box_body].tolist()
+        lx, ly, lz = hx - bx, hy - by, hz - bz
+        mx, my, mz = ly * fz - lz * fy, lz * fx - lx * fz, lx * fy - ly * fx
+        if torque is not None:
+            tx, ty, tz = torque.tolist()
+            mx, my, mz = mx + tx, my + ty, mz + tz
+        data.xfrc_applied[self.box_body] = (fx, fy, fz, mx, my, mz)
 
     def mjcf_xml(self) -> str:
         """The model as MJCF text (MuJoCo's own ``MjSpec.to_xml``; numbers to 6 significant digits)."""

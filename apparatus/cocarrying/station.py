@@ -51,6 +51,7 @@ Measures of a trial: see :data:`TRIAL_MEASURES`. ``experience_discomfort`` and
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import ClassVar, Literal
@@ -489,15 +490,16 @@ class CoCarryingStation:
         orientation turned about world z by the heading change of the box axis of that
         frame; the rate is that heading's derivative, ``(a x (w x a))_z / |a_xy|^2``.
         """
-        target, rate = self._ee_target_floats(np.asarray(dmp_quat, dtype=float), np.asarray(omega, dtype=float))
+        target, rate = self._ee_target_floats(np.asarray(dmp_quat, dtype=float).tolist(), np.asarray(omega, dtype=float).tolist())
         if rate is None:
             return np.array(target), omega
         return np.array(target), np.array([0.0, 0.0, rate])
 
-    def _ee_target_floats(self, dmp_quat: np.ndarray, omega: np.ndarray) -> tuple[tuple[float, ...], float | None]:
-        """:meth:`ee_target` as floats: the quaternion (4 floats) and, for ``"heading_only"``, the yaw rate
-        [rad/s] (None for ``"demonstrated"``, whose angular velocity is ``omega`` unchanged)."""
-        aw, ax_, ay_, az_ = dmp_quat.tolist()
+    def _ee_target_floats(self, dmp_quat: Sequence[float], omega: Sequence[float]) -> tuple[tuple[float, ...], float | None]:
+        """:meth:`ee_target` on floats: ``dmp_quat`` (4 floats, w-x-y-z) and ``omega`` (3 floats [rad/s]) give
+        the quaternion (4 floats) and, for ``"heading_only"``, the yaw rate [rad/s] (None for
+        ``"demonstrated"``, whose angular velocity is ``omega`` unchanged)."""
+        aw, ax_, ay_, az_ = dmp_quat
         bw, bx, by, bz = self._grasp_floats
         w = aw * bw - ax_ * bx - ay_ * by - az_ * bz
         x = aw * bx + ax_ * bw + ay_ * bz - az_ * by
@@ -513,7 +515,7 @@ class CoCarryingStation:
         h = self._home_floats
         out = (hw * h[0] - hz * h[3], hw * h[1] - hz * h[2], hw * h[2] + hz * h[1], hw * h[3] + hz * h[0])
         az = 1.0 - 2.0 * (x * x + y * y)
-        wx, wy, wz = omega.tolist()
+        wx, wy, wz = omega
         dax = wy * az - wz * ay
         day = wz * ax - wx * az
         horizontal = ax * ax + ay * ay
@@ -623,17 +625,17 @@ class CoCarryingTrial:
         f_inter, torque = robot.wrist_wrench(data)
         handle = self._site_xpos[self._handle_site].copy()
         posture = partner.observe(handle)
-        p = dmp.position
-        velocity = dmp.velocity
+        # the DMP's reference as floats (bit-identical to its array properties)
+        px, py, pz, v0, v1, v2, qw, qx, qy, qz, w0, w1, w2 = dmp.reference_floats()
+        p = np.array((px, py, pz))
         if self.adaptive:
             # Plain floats, the same operations as AdmittanceController.step on arrays.
             ex, ey, ez = posture.e_world
             fe0, fe1, fe2 = fe = self._f_ergo_law(posture.gamma_max, ex, ey, ez)
             fi0, fi1, fi2 = f_inter.tolist()
             tau = self.tau
-            v0, v1, v2 = velocity.tolist()
             p_hat, z_hat, _, frozen = self.admittance.advance(
-                p.tolist(), (v0 * tau, v1 * tau, v2 * tau), (fe0 + fi0, fe1 + fi1, fe2 + fi2), tau, t * self._inverse_duration
+                [px, py, pz], (v0 * tau, v1 * tau, v2 * tau), (fe0 + fi0, fe1 + fi1, fe2 + fi2), tau, t * self._inverse_duration
             )
             f_ergo = self._zero3 if frozen else np.array(fe)
             p_hat = np.array(p_hat)
@@ -644,12 +646,11 @@ class CoCarryingTrial:
             f_ergo = self._zero3
             p_hat = p
             twist = self._twist
-            twist[:3] = velocity
-        omega = dmp.angular_velocity
-        target, rate = self.station._ee_target_floats(dmp.quaternion, omega)
+            twist[0], twist[1], twist[2] = v0, v1, v2
+        target, rate = self.station._ee_target_floats((qw, qx, qy, qz), (w0, w1, w2))
         target_quat = np.array(target)
         if rate is None:
-            twist[3:] = omega
+            twist[3], twist[4], twist[5] = w0, w1, w2
         else:
             twist[5] = rate  # twist[3:5] stay 0 (heading only)
         q = self._qpos.copy()
