@@ -52,7 +52,7 @@ def test_same_seed_same_weights_and_resume_is_bit_identical(tmp_path):
     train(config, tmp_path / "b.pt")
 
     class Interrupt(Exception):
-        pass
+        """Stands for a user pressing Ctrl-C mid-training."""
 
     def stop_after_first_epoch(report: TrainProgress) -> None:
         if report.validation_mpjpe_mm is not None and report.epoch == 1:

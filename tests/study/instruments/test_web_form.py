@@ -48,7 +48,7 @@ def server(study_dir):
 @pytest.fixture
 def page():
     if not CHROMIUM.exists():
-        pytest.skip("Debian's chromium is not installed (apt-get install chromium)")
+        pytest.fail("Debian's chromium is not installed: run scripts/setup.sh as root, or apt-get install chromium")
     with playwright_api.sync_playwright() as pw:
         browser = pw.chromium.launch(executable_path=str(CHROMIUM), args=ARGS)
         pg = browser.new_page(viewport={"width": 1024, "height": 1366})  # a portrait tablet
