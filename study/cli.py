@@ -332,28 +332,29 @@ app.add_typer(perception, name="perception")
 _PASS_THROUGH = {"allow_extra_args": True, "ignore_unknown_options": True, "help_option_names": []}
 
 
-@perception.command("train", context_settings=_PASS_THROUGH)
-def perception_train(ctx: typer.Context) -> None:
-    """Train a lifter (resumable); options as `python -m apparatus.perception.train --help`."""
-    from apparatus.perception.train import main as train_main
-
+def _pass_through(entry: Callable[[list[str]], int | None], ctx: typer.Context) -> None:
+    """Hand the verb's arguments to a module's own argparse entry point."""
     try:
-        code = train_main(list(ctx.args))
+        code = entry(list(ctx.args))
     except ApparatusError as exc:
         _fail(str(exc), EXIT_INVALID)
     raise typer.Exit(code or 0)
+
+
+@perception.command("train", context_settings=_PASS_THROUGH)
+def perception_train(ctx: typer.Context) -> None:
+    """Train a lifter (resumable); options as `python -m apparatus.perception.train --help`."""
+    from apparatus.perception.train import main
+
+    _pass_through(main, ctx)
 
 
 @perception.command("evaluate", context_settings=_PASS_THROUGH)
 def perception_evaluate(ctx: typer.Context) -> None:
     """Print MPJPE, P-MPJPE and angle/CAP errors of a lifter; options as `python -m apparatus.perception.evaluate --help`."""
-    from apparatus.perception.evaluate import main as evaluate_main
+    from apparatus.perception.evaluate import main
 
-    try:
-        code = evaluate_main(list(ctx.args))
-    except ApparatusError as exc:
-        _fail(str(exc), EXIT_INVALID)
-    raise typer.Exit(code or 0)
+    _pass_through(main, ctx)
 
 
 def main() -> None:  # pragma: no cover - entry point
