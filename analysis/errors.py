@@ -79,6 +79,11 @@ def ordered_levels(column: pd.Series) -> list[Hashable]:
     return [level.item() if isinstance(level, np.generic) else level for level in levels]
 
 
+def grouped_samples(table: pd.DataFrame, dv: str, group: str) -> dict[Hashable, np.ndarray]:
+    """The float values of ``dv`` for each level of ``group``, in :func:`ordered_levels` order."""
+    return {level: table.loc[table[group] == level, dv].to_numpy(dtype=float) for level in ordered_levels(table[group])}
+
+
 def checked_level(level: Hashable, levels: Sequence[Hashable], column: str) -> Hashable:
     """Return ``level`` if it is one of ``levels``; else raise naming the valid choices."""
     if level not in levels:

@@ -4,7 +4,7 @@ import numpy as np
 import pandas as pd
 from scipy import stats
 
-from analysis.errors import AnalysisError, checked_long_data, ordered_levels
+from analysis.errors import AnalysisError, checked_long_data, grouped_samples
 
 
 def kruskal(data: pd.DataFrame, dv: str, between: str) -> pd.DataFrame:
@@ -46,10 +46,11 @@ def kruskal(data: pd.DataFrame, dv: str, between: str) -> pd.DataFrame:
         revisited. Trends in Sport Sciences 21, 19-25.
     """
     table = checked_long_data(data, dv, [between])
-    levels = ordered_levels(table[between])
+    by_level = grouped_samples(table, dv, between)
+    levels = list(by_level)
     if len(levels) < 2:
         raise AnalysisError(f"column '{between}' needs at least 2 levels with data, got {len(levels)}")
-    samples = [table.loc[table[between] == level, dv].to_numpy(dtype=float) for level in levels]
+    samples = list(by_level.values())
     pooled = np.concatenate(samples)
     n = pooled.size
     _, tie_sizes = np.unique(pooled, return_counts=True)

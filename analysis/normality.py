@@ -11,7 +11,7 @@ import numpy as np
 import pandas as pd
 from scipy import stats
 
-from analysis.errors import AnalysisError, checked_long_data, ordered_levels
+from analysis.errors import AnalysisError, checked_long_data, grouped_samples
 
 AndersonMethod = Literal["interpolate", "monte_carlo"]
 
@@ -89,8 +89,7 @@ def normality(
 
     table = checked_long_data(data, dv, [group])
     rows = []
-    for level in ordered_levels(table[group]):
-        x = table.loc[table[group] == level, dv].to_numpy(dtype=float)
+    for level, x in grouped_samples(table, dv, group).items():
         row: dict[str, object] = {
             "group": level,
             "n": x.size,

@@ -14,7 +14,7 @@ import pandas as pd
 import scikit_posthocs
 from scipy import stats
 
-from analysis.errors import AnalysisError, checked_long_data, ordered_levels
+from analysis.errors import AnalysisError, checked_long_data, grouped_samples
 
 
 def dscf_statistic(
@@ -120,11 +120,11 @@ def steel_dwass(data: pd.DataFrame, dv: str, between: str, *, continuity: bool =
         (Score Mean Difference with the 0.5 continuity correction).
     """
     table = checked_long_data(data, dv, [between])
-    levels = ordered_levels(table[between])
+    samples = grouped_samples(table, dv, between)
+    levels = list(samples)
     k = len(levels)
     if k < 2:
         raise AnalysisError(f"column '{between}' needs at least 2 levels with data, got {k}")
-    samples = {level: table.loc[table[between] == level, dv].to_numpy(dtype=float) for level in levels}
 
     library_p = None
     if not continuity:

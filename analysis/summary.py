@@ -11,7 +11,7 @@ from typing import Literal
 import numpy as np
 import pandas as pd
 
-from analysis.errors import AnalysisError, checked_level, checked_long_data, ordered_levels
+from analysis.errors import AnalysisError, checked_level, checked_long_data, grouped_samples, ordered_levels
 
 QuantileMethod = Literal["linear", "weibull"]
 Center = Literal["mean", "median"]
@@ -62,8 +62,7 @@ def describe(
         raise AnalysisError(f"quantiles must be distinct, got {list(quantiles)}")
     table = checked_long_data(data, dv, [group])
     rows = []
-    for level in ordered_levels(table[group]):
-        x = table.loc[table[group] == level, dv].to_numpy(dtype=float)
+    for level, x in grouped_samples(table, dv, group).items():
         row: dict[str, object] = {
             "group": level,
             "n": x.size,
