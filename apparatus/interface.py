@@ -17,7 +17,7 @@ number from the generator it is given and keep no other random state.
 
 from __future__ import annotations
 
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import ClassVar, Literal, Protocol, runtime_checkable
@@ -125,14 +125,26 @@ class Recorder(Protocol):
     def scalars(self, t: float, values: Mapping[str, float]) -> None:
         """Record named scalar channels (e.g. ``{"cap": 5.2, "cap_neck": 2.1}``)."""
 
+    def scalar_chunk(self, t: np.ndarray, names: Sequence[str], values: np.ndarray) -> None:
+        """Record many samples of scalars at once (as LSL's ``push_chunk``): times ``t`` (n,)
+        and ``values`` (n, len(names)); the same as ``scalars(t[i], dict(zip(names, values[i])))``
+        for each i. A control loop buffers its state (:class:`apparatus.chunks.ChunkBuffer`)
+        and hands it over every few hundred ticks instead of calling per tick."""
+
     def skeleton(self, name: str, t: float, joints: np.ndarray) -> None:
         """Record a ``(17, 3)`` world-frame skeleton [m] under ``name`` ("estimated", "true")."""
 
     def transform(self, parent: str, child: str, t: float, translation: np.ndarray, quaternion_wxyz: np.ndarray) -> None:
         """Record the pose of frame ``child`` in ``parent``: translation [m] (3,), unit quaternion (4,) w-x-y-z."""
 
+    def transform_chunk(self, parent: str, child: str, t: np.ndarray, translations: np.ndarray, quaternions_wxyz: np.ndarray) -> None:
+        """Record many poses of frame ``child`` at once: ``t`` (n,), translations (n, 3) [m], unit quaternions (n, 4) w-x-y-z."""
+
     def wrench(self, name: str, t: float, force: np.ndarray, torque: np.ndarray) -> None:
         """Record a wrench: force [N] (3,) and torque [N m] (3,) in frame ``name``."""
+
+    def wrench_chunk(self, name: str, t: np.ndarray, force: np.ndarray, torque: np.ndarray) -> None:
+        """Record many samples of a wrench at once: ``t`` (n,), force (n, 3) [N], torque (n, 3) [N m]."""
 
     def event(self, t: float, text: str) -> None:
         """Record a study event on the trial's time line."""
@@ -147,13 +159,22 @@ class NullRecorder:
     def scalars(self, t: float, values: Mapping[str, float]) -> None:
         return None
 
+    def scalar_chunk(self, t: np.ndarray, names: Sequence[str], values: np.ndarray) -> None:
+        return None
+
     def skeleton(self, name: str, t: float, joints: np.ndarray) -> None:
         return None
 
     def transform(self, parent: str, child: str, t: float, translation: np.ndarray, quaternion_wxyz: np.ndarray) -> None:
         return None
 
+    def transform_chunk(self, parent: str, child: str, t: np.ndarray, translations: np.ndarray, quaternions_wxyz: np.ndarray) -> None:
+        return None
+
     def wrench(self, name: str, t: float, force: np.ndarray, torque: np.ndarray) -> None:
+        return None
+
+    def wrench_chunk(self, name: str, t: np.ndarray, force: np.ndarray, torque: np.ndarray) -> None:
         return None
 
     def event(self, t: float, text: str) -> None:

@@ -43,7 +43,7 @@ from __future__ import annotations
 import json
 import math
 import struct
-from collections.abc import Callable, Mapping
+from collections.abc import Callable, Iterable, Mapping, Sequence
 from importlib.metadata import version
 from pathlib import Path
 from types import TracebackType
@@ -83,6 +83,9 @@ from pydantic import Field
 
 from apparatus.ergonomics.skeleton import BONES, JOINTS
 from apparatus.interface import Params
+from study.blocks import SAMPLE_BLOCK_SCHEMA, SampleBlockWriter, sample_block_descriptor
+from study.preview import PREVIEW_SCHEMA, ScalarPreview, preview_schema
+from study.protobuf_wire import length_delimited, varint
 from study.timeseries import (
     END_METADATA,
     EVENT_TOPIC,
@@ -95,17 +98,21 @@ from study.timeseries import (
     REQUIRED_TRIAL_KEYS,
     SCALAR_RESERVED_NAME,
     SCALAR_SCHEMA,
+    SET_INDEX_KEY,
     TRANSFORM_TOPIC,
     TRIAL_METADATA,
     WORLD_FRAME,
+    WRENCH_COLUMNS,
     WRENCH_SCHEMA,
     RecordingError,
     image_topic,
+    scalar_block_topic,
     scalar_set_schema,
     scalar_set_topic,
     scalar_topic,
     skeleton_joints_topic,
     skeleton_scene_topic,
+    wrench_block_topic,
     wrench_topic,
 )
 
@@ -124,7 +131,14 @@ class RecordingParams(Params):
         gt=0.0,
         description="Finish the current chunk at least this often [s of trial time]; None: only when full",
     )
-    compression: Literal["zstd", "lz4", "none"] = Field("zstd", description="Chunk compression")
+    compression: Literal["lz4", "zstd", "none"] = Field(
+        "lz4",
+        description=(
+            "Chunk compression. lz4: files ~20 % larger than zstd's, but zstd's working memory slows "
+            "a 500 Hz trial loop by ~6 us a tick (benchmarks/bench_trial_recording.py)"
+        ),
+    )
+    compression_level: int = Field(0, ge=0, le=22, description="zstd or lz4 level; 0: the library's default (zstd 3)")
     scene_rate_hz: float | None = Field(
         50.0,
         gt=0.0,
@@ -135,12 +149,29 @@ class RecordingParams(Params):
     )
     joint_radius_m: float = Field(0.03, gt=0.0, le=0.5, description="Radius of the joint spheres in the 3D scene [m]")
     bone_thickness_m: float = Field(0.015, gt=0.0, le=0.5, description="Width of the bone lines in the 3D scene [m]")
-    scalar_layout: Literal["per_call", "per_name"] = Field(
-        "per_call",
+    scalar_layout: Literal["block", "per_call", "per_name"] = Field(
+        "block",
         description=(
-            "per_call: one hrcstudy.Scalars JSON message per scalars() call, on one channel per distinct "
-            "set of names (plots as /scalars.<name>); per_name: one hrcstudy.Scalar message per name on "
-            "/scalars/<name> (format version 1, about 1.5 us more per name and call)"
+            "block: every sample of a set of scalar names (and of a wrench) in hrcstudy.SampleBlock "
+            "messages of up to block_rows rows on /blocks/..., plus a JSON preview at preview_rate_hz for "
+            "Foxglove's plots (format version 3); per_call: one hrcstudy.Scalars JSON message per "
+            "scalars() call, on one channel per distinct set of names, and one JSON message per wrench() "
+            "call (format version 2, ~25 us a call for 31 names); per_name: one hrcstudy.Scalar message "
+            "per name on /scalars/<name> (format version 1, ~1.5 us more per name and call)"
+        ),
+    )
+    block_rows: int = Field(
+        256,
+        ge=1,
+        le=65536,
+        description="Samples per hrcstudy.SampleBlock message (scalar_layout 'block'); blocks are also written at every flush",
+    )
+    preview_rate_hz: float | None = Field(
+        50.0,
+        gt=0.0,
+        description=(
+            "Highest rate of the JSON plot preview of each scalar set and wrench [Hz] (scalar_layout "
+            "'block'); None: a preview message at every call. Blocks always hold every sample."
         ),
     )
     protobuf_encoding: Literal["template", "sdk"] = Field(
@@ -154,27 +185,10 @@ class RecordingParams(Params):
 
 
 # -- protobuf templates --------------------------------------------------------------
-# Protobuf wire format (protobuf.dev/programming-guides/encoding): a field is a varint tag
-# (number << 3 | wire type) then its value; wire type 1 is a little-endian double, 2 a
-# varint length and that many bytes (sub-messages, strings, packed repeated fields).
-# Fields may come in any order and a proto3 field equal to its default may be written or
-# left out; decoders give the same message either way. The templates below get their
+# Wire format in study.protobuf_wire. Fields may come in any order and a proto3 field
+# equal to its default may be written or left out; decoders give the same message either way. The templates below get their
 # constant sub-messages (colours, sizes, poses, frame ids, bone indices) from the SDK's own
 # encoder and only nest them and fill in the doubles that change per call.
-
-
-def _varint(value: int) -> bytes:
-    out = bytearray()
-    while value > 0x7F:
-        out.append((value & 0x7F) | 0x80)
-        value >>= 7
-    out.append(value)
-    return bytes(out)
-
-
-def _field(number: int, payload: bytes) -> bytes:
-    """A length-delimited (wire type 2) field."""
-    return _varint(number << 3 | 2) + _varint(len(payload)) + payload
 
 
 _XYZ_SLOTS = b"\x09" + bytes(8) + b"\x11" + bytes(8) + b"\x19" + bytes(8)
@@ -199,9 +213,9 @@ class _Stamper:
     def field(self, number: int, log_time: int) -> bytes:
         sec, nsec = divmod(log_time, 1_000_000_000)
         if sec != self._sec:
-            self._sec, self._sec_bytes = sec, b"\x08" + _varint(sec)
-        body = self._sec_bytes + b"\x10" + _varint(nsec) if nsec else self._sec_bytes
-        return _varint(number << 3 | 2) + bytes((len(body),)) + body
+            self._sec, self._sec_bytes = sec, b"\x08" + varint(sec)
+        body = self._sec_bytes + b"\x10" + varint(nsec) if nsec else self._sec_bytes
+        return varint(number << 3 | 2) + bytes((len(body),)) + body
 
 
 class _SceneTemplate:
@@ -218,16 +232,16 @@ class _SceneTemplate:
 
     def __init__(self, entity: bytes, sphere_tail: bytes, line: bytes, n_shown: int) -> None:
         # SpherePrimitive: pose (1) = Pose{position (1), orientation (2)}, then size and colour.
-        position = _field(1, _XYZ_SLOTS)
-        pose_head = _varint(1 << 3 | 2) + _varint(len(position) + len(_ORIENTATION_FIELD))
+        position = length_delimited(1, _XYZ_SLOTS)
+        pose_head = varint(1 << 3 | 2) + varint(len(position) + len(_ORIENTATION_FIELD))
         sphere_body = pose_head + position + _ORIENTATION_FIELD + sphere_tail
-        sphere = _field(9, sphere_body)
+        sphere = length_delimited(9, sphere_body)
         # Offset of the x value in a sphere: field header, pose header, position header, x tag.
         sphere_x = len(sphere) - len(sphere_body) + len(pose_head) + len(position) - len(_XYZ_SLOTS) + _XYZ_OFFSETS[0]
-        point = _field(5, _XYZ_SLOTS)
+        point = length_delimited(5, _XYZ_SLOTS)
         point_x = len(point) - len(_XYZ_SLOTS) + _XYZ_OFFSETS[0]
         line_body = line + point * n_shown
-        line_field = _field(11, line_body)
+        line_field = length_delimited(11, line_body)
         points_start = len(entity) + len(sphere) * n_shown + len(line_field) - len(line_body) + len(line)
         self._buffer = np.frombuffer(entity + sphere * n_shown + line_field, dtype=np.uint8).copy()
         step = _XYZ_OFFSETS[1] - _XYZ_OFFSETS[0]
@@ -239,7 +253,7 @@ class _SceneTemplate:
         self._spheres[...] = shown
         self._points[...] = shown
         entity = timestamp_field + self._buffer.tobytes()
-        return b"\x12" + _varint(len(entity)) + entity
+        return b"\x12" + varint(len(entity)) + entity
 
 
 _COMPRESSION = {"zstd": MCAPCompression.Zstd, "lz4": MCAPCompression.Lz4, "none": None}
@@ -260,7 +274,7 @@ _XYZ_FLOAT64 = [
     PackedElementField(name=axis, offset=8 * i, type=PackedElementFieldNumericType.Float64) for i, axis in enumerate("xyz")
 ]
 _BONE_INDICES = [index for bone in BONES for index in bone]
-_ORIENTATION_FIELD = _field(2, _IDENTITY.encode())
+_ORIENTATION_FIELD = length_delimited(2, _IDENTITY.encode())
 _MAX_SCENE_TEMPLATES = 64
 """Cached scene templates per skeleton (one per pattern of non-finite joints seen); beyond
 this, patterns not cached are built per call."""
@@ -287,6 +301,56 @@ for a full-precision value (5 us a tick for 25 scalars). Clean values read less 
 (0.1 is written 0.10000000000000001) but decode to the same float."""
 _WRENCH_FINITE = b'{"t":%r,"frame_id":%b,"force":{"x":%.17g,"y":%.17g,"z":%.17g},"torque":{"x":%.17g,"y":%.17g,"z":%.17g}}'
 """hrcstudy.Wrench message templates: numbers as JSON (null when not finite), or floats known finite."""
+
+
+def _scalars_templates(names: Sequence[str]) -> tuple[bytes, bytes]:
+    """``hrcstudy.Scalars`` JSON message templates for ``names``: ``%.17g`` slots for floats
+    that are all finite (:data:`_FINITE`), ``%b`` slots for :func:`_json_number` output."""
+    keys = [json.dumps(name).encode().replace(b"%", b"%%") for name in names]
+    finite = b'{"t":%r' + b"".join(b",%b:" % key + _FINITE for key in keys) + b"}"
+    numbers = b'{"t":%r' + b"".join(b",%b:%%b" % key for key in keys) + b"}"
+    return finite, numbers
+
+
+class _Blocked:
+    """One set of columns written in sample blocks, with its JSON preview (scalar_layout "block").
+
+    ``preview(t, numbers)`` returns the preview message of one sample.
+    """
+
+    __slots__ = ("block", "preview", "preview_log", "period_s", "next_preview_t", "label")
+
+    def __init__(self, block: SampleBlockWriter, preview: Callable[[float, Sequence[float]], bytes] | None,
+                 preview_log: Callable[[bytes, int], None] | None, period_s: float | None, label: str) -> None:
+        self.block = block
+        self.preview = preview
+        self.preview_log = preview_log
+        self.period_s = period_s
+        self.next_preview_t = -math.inf
+        self.label = label
+
+    def write(self, t: float, log_time: int, numbers: Sequence[float]) -> None:
+        try:
+            self.block.append(log_time, numbers)
+        except (ValueError, TypeError) as err:
+            raise RecordingError(f"{self.label}: expected {len(self.block.columns)} numbers, got {numbers!r} ({err})") from None
+        if self.preview is not None and t + _SLACK_S >= self.next_preview_t:
+            self.next_preview_t = -math.inf if self.period_s is None else t + self.period_s
+            self.preview_log(self.preview(t, numbers), log_time)  # type: ignore[misc]
+
+    def write_chunk(self, t: np.ndarray, log_times: np.ndarray, values: np.ndarray) -> None:
+        """Many samples: ``t`` (n,) [s], ``log_times`` (n,) [ns], ``values`` (n, columns)."""
+        self.block.extend(log_times, values)
+        if self.preview is None:
+            return
+        preview, log, period = self.preview, self.preview_log, self.period_s
+        # The same test as write()'s, so chunks and samples preview the same samples.
+        next_t = self.next_preview_t
+        for i, ti in enumerate(t.tolist()):
+            if ti + _SLACK_S >= next_t:
+                next_t = -math.inf if period is None else ti + period
+                log(preview(ti, values[i].tolist()), int(log_times[i]))  # type: ignore[misc]
+        self.next_preview_t = next_t
 
 
 class McapTrialRecorder:
@@ -330,6 +394,7 @@ class McapTrialRecorder:
             compression=_COMPRESSION[self.params.compression],
             chunk_size=self.params.chunk_size_bytes,
             profile="",
+            compression_level=self.params.compression_level,
             # Compress in the calling thread: no helper threads competing with the trial.
             compression_threads=0,
         )
@@ -354,6 +419,8 @@ class McapTrialRecorder:
                 "chunk_size_bytes": str(self.params.chunk_size_bytes),
                 "flush_interval_s": "none" if self.params.flush_interval_s is None else repr(self.params.flush_interval_s),
                 "scalar_layout": self.params.scalar_layout,
+                "block_rows": str(self.params.block_rows),
+                "preview_rate_hz": "every call" if self.params.preview_rate_hz is None else repr(self.params.preview_rate_hz),
                 "protobuf_encoding": self.params.protobuf_encoding,
             },
         )
@@ -377,6 +444,12 @@ class McapTrialRecorder:
         self._scalar_sets: dict[tuple[str, ...], tuple[Callable[[bytes, int], None], bytes, bytes]] = {}
         self._scalar_set_channels: dict[frozenset[str], foxglove.Channel] = {}
         self._templates = self.params.protobuf_encoding == "template"
+        # scalar_layout "block": set of names (in call order) or wrench name -> its blocks.
+        self._blocked_sets: dict[tuple[str, ...], _Blocked] = {}
+        self._blocked_wrenches: dict[str, _Blocked] = {}
+        # Every channel opened for blocks and their previews (closed with the file).
+        self._block_channels: list[foxglove.Channel] = []
+        self._preview_period_s = None if self.params.preview_rate_hz is None else 1.0 / self.params.preview_rate_hz
         self._stamper = _Stamper()
         # protobuf_encoding "template": the channels' BaseChannel.log, taking encoded bytes.
         self._raw_logs: dict[str, Callable[[bytes, int], None]] = {}
@@ -399,9 +472,25 @@ class McapTrialRecorder:
         if log_time < 0:
             raise RecordingError(f"recording {self.path}: t={t!r} s is before the Unix epoch")
         if t + _SLACK_S >= self._next_flush_t:
+            self._write_blocks()
             self._writer.flush()
             self._next_flush_t = t + self.params.flush_interval_s  # type: ignore[operator]
         return log_time
+
+    def _write_blocks(self) -> None:
+        """Hand every sample held in blocks to the writer."""
+        for blocked in self._blocked_sets.values():
+            blocked.block.write()
+        for blocked in self._blocked_wrenches.values():
+            blocked.block.write()
+
+    def _block_channel(self, topic: str, kind: str, name: str, columns: Sequence[str], extra: dict[str, str] | None = None) -> Callable[[bytes, int], None]:
+        """Open a ``hrcstudy.SampleBlock`` channel; returns its log function."""
+        schema = foxglove.Schema(name=SAMPLE_BLOCK_SCHEMA, encoding="protobuf", data=sample_block_descriptor())
+        metadata = {KIND_KEY: kind, NAME_KEY: name, NAMES_KEY: json.dumps(list(columns)), **(extra or {})}
+        channel = foxglove.Channel(topic, schema=schema, message_encoding="protobuf", context=self._context, metadata=metadata)
+        self._block_channels.append(channel)
+        return channel.base.log
 
     @staticmethod
     def _stamp(log_time: int) -> Timestamp:
@@ -425,7 +514,17 @@ class McapTrialRecorder:
         Non-finite values are stored as JSON null and read back as NaN.
         """
         log_time = self._log_time(t)
-        if self.params.scalar_layout == "per_call":
+        layout = self.params.scalar_layout
+        if layout == "block":
+            names = tuple(values)
+            blocked = self._blocked_sets.get(names)
+            if blocked is None:
+                if not names:
+                    return
+                blocked = self._blocked_set(names)
+            blocked.write(t, log_time, tuple(values.values()))
+            return
+        if layout == "per_call":
             names = tuple(values)
             entry = self._scalar_sets.get(names)
             if entry is None:
@@ -435,7 +534,10 @@ class McapTrialRecorder:
                     return
                 entry = self._scalar_sets[names] = self._scalar_set(names)
             log, finite_template, any_template = entry
-            numbers = tuple(map(float, values.values()))
+            try:
+                numbers = tuple(map(float, values.values()))
+            except (TypeError, ValueError) as err:
+                raise RecordingError(f"recording {self.path}: scalars {list(names)} at t={t!r} s: {err}") from None
             # A finite sum means every value is finite (NaN and infinities propagate).
             if math.isfinite(sum(numbers)):
                 log(finite_template % (float(t), *numbers), log_time)
@@ -443,6 +545,79 @@ class McapTrialRecorder:
                 log(any_template % (float(t), *map(_json_number, numbers)), log_time)
             return
         self._scalars_per_name(t, log_time, values)
+
+    def scalar_chunk(self, t: np.ndarray, names: Sequence[str], values: np.ndarray) -> None:
+        """Record many samples of the scalars ``names`` at once: ``t`` (n,) [s], ``values``
+        (n, len(names)); the same content as ``scalars(t[i], dict(zip(names, values[i])))``
+        for each i, in one call (a control loop's state, handed over every few hundred ticks).
+
+        Raises:
+            RecordingError: ``names`` is empty or repeats a name, the shapes do not match, or
+                a time is not finite.
+        """
+        names = tuple(str(name) for name in names)
+        if not names or len(set(names)) != len(names):
+            raise RecordingError(f"recording {self.path}: a scalar chunk needs distinct names, got {list(names)}")
+        times, rows, log_times = self._chunk(f"scalar chunk {list(names)[:3]}...", t, values, len(names))
+        if self.params.scalar_layout != "block":
+            for ti, row in zip(times.tolist(), rows.tolist()):
+                self.scalars(ti, dict(zip(names, row)))
+            return
+        blocked = self._blocked_sets.get(names) or self._blocked_set(names)
+        blocked.write_chunk(times, log_times, rows)
+
+    def _chunk(self, what: str, t: np.ndarray, values: np.ndarray, width: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Checked chunk: times (n,) [s], values (n, width), log times (n,) [ns]; flushes when due."""
+        times = np.asarray(t, dtype=float)
+        rows = np.asarray(values, dtype=float)
+        if times.ndim != 1 or rows.shape != (times.size, width):
+            raise RecordingError(f"recording {self.path}: {what}: expected t (n,) and values (n, {width}), got {times.shape} and {rows.shape}")
+        if times.size and not np.isfinite(times).all():
+            raise RecordingError(f"recording {self.path}: {what}: times must be finite")
+        if self._closed:
+            raise RecordingError(f"recording {self.path} is closed")
+        # Row log times as _log_time computes them: round half to even of the same doubles.
+        log_times = self.start_time_ns + np.round(times * 1e9).astype(np.int64)
+        if times.size:
+            if log_times.min() < 0:
+                raise RecordingError(f"recording {self.path}: {what}: a time is before the Unix epoch")
+            # The flush due by the chunk's last time happens first, as for a sample at that time.
+            self._log_time(float(times[-1]))
+        return times, rows, log_times
+
+    def _blocked_set(self, names: tuple[str, ...]) -> _Blocked:
+        """The blocks and preview of the scalar set ``names`` (opened here; channels numbered in order of first use)."""
+        # One channel per ordered set: the same names in another order are another set, so a
+        # channel's rows are in the order written; the index orders rows of equal time.
+        index = len(self._blocked_sets)
+        log = self._block_channel(scalar_block_topic(index), "scalar_block", "", names, {SET_INDEX_KEY: str(index)})
+        block = SampleBlockWriter(names, self.params.block_rows, log)
+        preview: Callable[[float, Sequence[float]], bytes] | None = None
+        preview_log = None
+        metadata = {KIND_KEY: "scalar_preview", NAME_KEY: "", NAMES_KEY: json.dumps(list(names))}
+        descriptor = preview_schema(names)
+        if descriptor is not None:
+            # Protobuf, a field per name (study.preview): ~1 us a message against ~15 us in JSON.
+            schema = foxglove.Schema(name=PREVIEW_SCHEMA, encoding="protobuf", data=descriptor)
+            channel = foxglove.Channel(scalar_set_topic(index), schema=schema, message_encoding="protobuf", context=self._context, metadata=metadata)
+            self._block_channels.append(channel)
+            preview, preview_log = ScalarPreview(len(names)).encode, channel.base.log
+        elif SCALAR_RESERVED_NAME not in names:
+            # Names protobuf cannot hold: a JSON preview. A name "t" (the JSON time key): blocks only.
+            channel = foxglove.Channel(scalar_set_topic(index), schema=scalar_set_schema(names), context=self._context, metadata=metadata)
+            self._block_channels.append(channel)
+            finite, numbers = _scalars_templates(names)
+            preview_log = channel.base.log
+
+            def json_preview(t: float, values: Sequence[float]) -> bytes:
+                # A finite sum means every value is finite (NaN and infinities propagate).
+                if math.isfinite(sum(values)):
+                    return finite % (float(t), *values)
+                return numbers % (float(t), *map(_json_number, values))
+
+            preview = json_preview
+        blocked = self._blocked_sets[names] = _Blocked(block, preview, preview_log, self._preview_period_s, f"scalars {list(names)[:4]}...")
+        return blocked
 
     def _scalar_set(self, names: tuple[str, ...]) -> tuple[Callable[[bytes, int], None], bytes, bytes]:
         """The channel log of the set ``names`` (created on first use) and its message
@@ -455,10 +630,7 @@ class McapTrialRecorder:
             channel = self._scalar_set_channels[key] = self._json_channel(
                 scalar_set_topic(index), scalar_set_schema(names), "scalar_set", "", {NAMES_KEY: json.dumps(list(names))}
             )
-        keys = [json.dumps(name).encode().replace(b"%", b"%%") for name in names]
-        finite = b'{"t":%r' + b"".join(b",%b:" % key + _FINITE for key in keys) + b"}"
-        numbers = b'{"t":%r' + b"".join(b",%b:%%b" % key for key in keys) + b"}"
-        return channel.base.log, finite, numbers
+        return (channel.base.log, *_scalars_templates(names))
 
     def _scalars_per_name(self, t: float, log_time: int, values: Mapping[str, float]) -> None:
         prefix = b'{"t":%r,"value":' % float(t)
@@ -469,7 +641,10 @@ class McapTrialRecorder:
             if log is None:
                 channel = self._scalar_channels[name] = self._json_channel(scalar_topic(name), SCALAR_SCHEMA, "scalar", name)
                 log = logs[name] = channel.base.log
-            v = float(value)
+            try:
+                v = float(value)
+            except (TypeError, ValueError) as err:
+                raise RecordingError(f"recording {self.path}: scalar '{name}' at t={t!r} s: {err}") from None
             log(prefix + (b"%r}" % v if isfinite(v) else b"null}"), log_time)
 
     def skeleton(self, name: str, t: float, joints: np.ndarray) -> None:
@@ -550,9 +725,9 @@ class McapTrialRecorder:
         colour = self._colours[name] = _SKELETON_COLOURS.get(name, _OTHER_COLOURS[len(self._colours) % len(_OTHER_COLOURS)])
         # PointCloud fields 2 to 5, then the data field's tag and length (6: 17 x 24 B).
         cloud = PointCloud(frame_id=WORLD_FRAME, pose=_ORIGIN, point_stride=24, fields=_XYZ_FLOAT64).encode()
-        cloud_head = cloud + _varint(6 << 3 | 2) + _varint(24 * N_JOINTS)
+        cloud_head = cloud + varint(6 << 3 | 2) + varint(24 * N_JOINTS)
         entity = SceneEntity(frame_id=WORLD_FRAME, id=f"skeleton/{name}").encode()
-        sphere_tail = _field(2, self._joint_size.encode()) + _field(3, colour.encode())
+        sphere_tail = length_delimited(2, self._joint_size.encode()) + length_delimited(3, colour.encode())
         self._entity_bytes[name] = (cloud_head, entity, sphere_tail)
         self._scene_templates[name] = {}
 
@@ -618,19 +793,8 @@ class McapTrialRecorder:
         if not abs(norm - 1.0) <= 1e-6:
             raise RecordingError(f"transform {parent}->{child}: quaternion norm is {norm!r}, expected 1")
         if self._templates:
-            frames = self._transform_frames.get((parent, child))
-            if frames is None:
-                if self._transform_channel is None:
-                    self._transform_channel = foxglove.Channel(  # type: ignore[assignment]
-                        TRANSFORM_TOPIC,
-                        schema=FrameTransform.get_schema(),
-                        message_encoding="protobuf",
-                        context=self._context,
-                        metadata={KIND_KEY: "transform", NAME_KEY: ""},
-                    )
-                    self._transform_log = self._transform_channel.base.log
-                frames = self._transform_frames[(parent, child)] = FrameTransform(parent_frame_id=parent, child_frame_id=child).encode()
-            self._transform_log(
+            frames = self._transform_frames.get((parent, child)) or self._transform_frame_ids(parent, child)
+            self._transform_log(  # type: ignore[misc]
                 self._stamper.field(1, log_time)
                 + frames
                 + _TRANSLATION_ROTATION.pack(0x22, 27, 0x09, px, 0x11, py, 0x19, pz, 0x2A, 36, 0x09, qx, 0x11, qy, 0x19, qz, 0x21, qw),
@@ -650,6 +814,42 @@ class McapTrialRecorder:
             log_time=log_time,
         )
 
+    def _transform_frame_ids(self, parent: str, child: str) -> bytes:
+        """The frame-id fields of ``parent`` -> ``child`` (template encoding; opens ``/tf`` on first use)."""
+        if self._transform_channel is None:
+            self._transform_channel = foxglove.Channel(  # type: ignore[assignment]
+                TRANSFORM_TOPIC,
+                schema=FrameTransform.get_schema(),
+                message_encoding="protobuf",
+                context=self._context,
+                metadata={KIND_KEY: "transform", NAME_KEY: ""},
+            )
+            self._transform_log = self._transform_channel.base.log
+        frames = self._transform_frames[(parent, child)] = FrameTransform(parent_frame_id=parent, child_frame_id=child).encode()
+        return frames
+
+    def transform_chunk(self, parent: str, child: str, t: np.ndarray, translations: np.ndarray, quaternions_wxyz: np.ndarray) -> None:
+        """Record many poses of frame ``child`` in ``parent`` at once: ``t`` (n,) [s],
+        ``translations`` (n, 3) [m], ``quaternions_wxyz`` (n, 4) unit, w first; the same
+        messages as a :meth:`transform` call per pose."""
+        p = np.asarray(translations, dtype=float)
+        q = np.asarray(quaternions_wxyz, dtype=float)
+        if p.ndim != 2 or p.shape[1:] != (3,) or q.shape != (p.shape[0], 4):
+            raise RecordingError(f"transform {parent}->{child}: expected translations (n, 3) and quaternions (n, 4), got {p.shape} and {q.shape}")
+        norms = np.sqrt((q * q).sum(axis=1))
+        bad = ~(np.abs(norms - 1.0) <= 1e-6)
+        if bad.any():
+            raise RecordingError(f"transform {parent}->{child}: quaternion {int(np.argmax(bad))} has norm {float(norms[bad][0])!r}, expected 1")
+        times, rows, log_times = self._chunk(f"transform chunk {parent}->{child}", t, np.hstack((p, q)), 7)
+        if not self._templates:
+            for ti, row in zip(times.tolist(), rows):
+                self.transform(parent, child, ti, row[:3], row[3:])
+            return
+        frames = self._transform_frames.get((parent, child)) or self._transform_frame_ids(parent, child)
+        log, stamp, pack = self._transform_log, self._stamper.field, _TRANSLATION_ROTATION.pack
+        for log_time, (px, py, pz, qw, qx, qy, qz) in zip(log_times.tolist(), rows.tolist()):
+            log(stamp(1, log_time) + frames + pack(0x22, 27, 0x09, px, 0x11, py, 0x19, pz, 0x2A, 36, 0x09, qx, 0x11, qy, 0x19, qz, 0x21, qw), log_time)  # type: ignore[misc]
+
     def wrench(self, name: str, t: float, force: np.ndarray, torque: np.ndarray) -> None:
         """Record wrench ``name`` at ``t`` [s]: force (3,) [N], torque (3,) [N m] in frame ``name``."""
         log_time = self._log_time(t)
@@ -657,6 +857,12 @@ class McapTrialRecorder:
         tq = np.asarray(torque, dtype=float)
         if f.shape != (3,) or tq.shape != (3,):
             raise RecordingError(f"wrench '{name}': expected force (3,) and torque (3,), got {f.shape} and {tq.shape}")
+        if self.params.scalar_layout == "block":
+            blocked = self._blocked_wrenches.get(name)
+            if blocked is None:
+                blocked = self._blocked_wrench(name)
+            blocked.write(t, log_time, (*f.tolist(), *tq.tolist()))
+            return
         entry = self._wrench_channels.get(name)
         if entry is None:
             channel = self._json_channel(wrench_topic(name), WRENCH_SCHEMA, "wrench", name, {"force_units": "N", "torque_units": "N m"})
@@ -669,6 +875,38 @@ class McapTrialRecorder:
         else:
             message = _WRENCH_ANY % (float(t), entry[1], *map(_json_number, numbers))
         self._wrench_logs[name](message, log_time)
+
+    def wrench_chunk(self, name: str, t: np.ndarray, force: np.ndarray, torque: np.ndarray) -> None:
+        """Record many samples of wrench ``name`` at once: ``t`` (n,) [s], ``force`` (n, 3)
+        [N], ``torque`` (n, 3) [N m]; the same content as a :meth:`wrench` call per sample."""
+        f = np.asarray(force, dtype=float)
+        tq = np.asarray(torque, dtype=float)
+        if f.ndim != 2 or f.shape[1:] != (3,) or tq.shape != f.shape:
+            raise RecordingError(f"wrench '{name}': expected force (n, 3) and torque (n, 3), got {f.shape} and {tq.shape}")
+        times, rows, log_times = self._chunk(f"wrench chunk '{name}'", t, np.hstack((f, tq)), 6)
+        if self.params.scalar_layout != "block":
+            for ti, row in zip(times.tolist(), rows):
+                self.wrench(name, ti, row[:3], row[3:])
+            return
+        blocked = self._blocked_wrenches.get(name) or self._blocked_wrench(name)
+        blocked.write_chunk(times, log_times, rows)
+
+    def _blocked_wrench(self, name: str) -> _Blocked:
+        units = {"force_units": "N", "torque_units": "N m"}
+        channel = self._json_channel(wrench_topic(name), WRENCH_SCHEMA, "wrench_preview", name, units)
+        self._block_channels.append(channel)
+        frame = json.dumps(name).encode()
+        log = self._block_channel(wrench_block_topic(name), "wrench_block", name, WRENCH_COLUMNS, units)
+
+        def preview(t: float, numbers: Sequence[float]) -> bytes:
+            if math.isfinite(sum(numbers)):
+                return _WRENCH_FINITE % (float(t), frame, *numbers)
+            return _WRENCH_ANY % (float(t), frame, *map(_json_number, numbers))
+
+        blocked = self._blocked_wrenches[name] = _Blocked(
+            SampleBlockWriter(WRENCH_COLUMNS, self.params.block_rows, log), preview, channel.base.log, self._preview_period_s, f"wrench '{name}'"
+        )
+        return blocked
 
     def event(self, t: float, text: str) -> None:
         """Record a study event at ``t`` [s] as an INFO ``foxglove.Log`` on ``/events``."""
@@ -700,8 +938,9 @@ class McapTrialRecorder:
     # -- lifetime ---------------------------------------------------------------------
 
     def flush(self) -> None:
-        """Finish the open chunk and hand everything written so far to the operating system."""
+        """Write the samples held in blocks, finish the open chunk and hand everything to the operating system."""
         if not self._closed:
+            self._write_blocks()
             self._writer.flush()
 
     def close(self, status: str = "finished") -> None:
@@ -713,12 +952,14 @@ class McapTrialRecorder:
             return
         self._closed = True
         try:
+            self._write_blocks()
             self._writer.write_metadata(END_METADATA, {"status": status})
         finally:
             self._writer.close()
             channels: list = [
                 *self._scalar_channels.values(),
                 *self._scalar_set_channels.values(),
+                *self._block_channels,
                 *(channel for channel, _ in self._wrench_channels.values()),
                 *self._joint_channels.values(),
                 *self._scene_channels.values(),

@@ -12,11 +12,18 @@ File layout (one file per trial attempt)
   and a line list of the bones, for Foxglove's 3D panel;
 * ``/tf``: ``foxglove.FrameTransform`` (protobuf), the pose of a child frame in its parent
   (robot links, end effector, cameras);
-* ``/wrench/<name>``: ``hrcstudy.Wrench`` (JSON), force [N] and torque [N m];
-* ``/scalars``, ``/scalars_2``, ...: ``hrcstudy.Scalars`` (JSON, format version 2, the
-  default), ``{"t": s, "<name>": number or null, ...}``, one message per ``scalars()`` call,
-  one channel per distinct set of names (in order of first use); the names are in the
-  channel's ``hrcstudy.names`` metadata (a JSON list);
+* ``/blocks/wrench/<name>``: ``hrcstudy.SampleBlock`` (protobuf, format 3), every sample of
+  wrench ``name``, columns fx, fy, fz [N], tx, ty, tz [N m];
+* ``/wrench/<name>``: ``hrcstudy.Wrench`` (JSON), force [N] and torque [N m]: with blocks,
+  the preview (kind ``wrench_preview``); in format versions 1 and 2 every call (kind ``wrench``);
+* ``/blocks/scalars``, ``/blocks/scalars_2``, ...: ``hrcstudy.SampleBlock`` (protobuf,
+  format version 3, the default), every sample of one set of scalar names, many rows per
+  message (:mod:`study.blocks`), one channel per distinct set of names (in order of first
+  use); the names are in the channel's ``hrcstudy.names`` metadata (a JSON list);
+* ``/scalars``, ``/scalars_2``, ...: ``hrcstudy.Scalars`` (JSON), ``{"t": s, "<name>":
+  number or null, ...}``: with blocks, the plot preview (kind ``scalar_preview``: samples
+  at most at the preview rate, for Foxglove's Plot panel; readers take the blocks); in
+  format version 2 (``scalar_layout="per_call"``), every call (kind ``scalar_set``);
 * ``/scalars/<name>``: ``hrcstudy.Scalar`` (JSON, format version 1 and
   ``scalar_layout="per_name"``), ``{"t": s, "value": number or null}``;
 * ``/events``: ``foxglove.Log`` (protobuf), study events at INFO level;
@@ -42,6 +49,7 @@ from __future__ import annotations
 
 import json
 import os
+import typing
 import struct
 import zlib
 from collections.abc import Callable, Iterable
@@ -61,12 +69,15 @@ from mcap.records import Channel, Chunk, Footer, Metadata, Schema
 from mcap.stream_reader import StreamReader
 from mcap_protobuf.decoder import DecoderFactory
 
+from study.blocks import decode_sample_block
 from study.errors import StudyError
 
-FORMAT_VERSION = "2"
+FORMAT_VERSION = "3"
 """Version of this layout, stored in the ``hrcstudy.recording`` metadata record. Version 1
 wrote scalars only per name (``/scalars/<name>``); version 2 adds the per-call scalar sets
-(``/scalars``, kind ``scalar_set``). The reader reads both, by channel kind."""
+(``/scalars``, kind ``scalar_set``); version 3 writes scalars and wrenches in sample blocks
+(kinds ``scalar_block`` and ``wrench_block``) with JSON previews for plotting. The reader
+reads all three, by channel kind."""
 
 WORLD_FRAME = "world"
 """Frame id of the world frame (z up, x forward, y the worker's left) in every message."""
@@ -83,9 +94,29 @@ REQUIRED_TRIAL_KEYS: tuple[str, ...] = ("study_id", "participant_id", "condition
 KIND_KEY = "hrcstudy.kind"
 NAME_KEY = "hrcstudy.name"
 NAMES_KEY = "hrcstudy.names"
-"""Channel metadata of a ``scalar_set`` channel: its scalar names as a JSON list."""
+"""Channel metadata of ``scalar_set``, ``scalar_block`` and ``scalar_preview`` channels: their scalar names as a JSON list."""
+SET_INDEX_KEY = "hrcstudy.set_index"
+"""Channel metadata of a ``scalar_block`` channel: the set's place in order of first use
+(0, 1, ...); rows of equal time read in this order."""
 
-ChannelKind = Literal["scalar", "scalar_set", "skeleton_joints", "skeleton_scene", "transform", "wrench", "event", "image", "other"]
+ChannelKind = Literal[
+    "scalar",
+    "scalar_set",
+    "scalar_block",
+    "scalar_preview",
+    "skeleton_joints",
+    "skeleton_scene",
+    "transform",
+    "wrench",
+    "wrench_block",
+    "wrench_preview",
+    "event",
+    "image",
+    "other",
+]
+
+WRENCH_COLUMNS: tuple[str, ...] = ("fx", "fy", "fz", "tx", "ty", "tz")
+"""Columns of a wrench's sample block: force [N] then torque [N m], in the wrench's frame."""
 
 TRANSFORM_TOPIC = "/tf"
 EVENT_TOPIC = "/events"
@@ -99,6 +130,16 @@ def scalar_topic(name: str) -> str:
 def scalar_set_topic(index: int) -> str:
     """Topic of the ``index``-th (0-based) set of scalar names written per call."""
     return "/scalars" if index == 0 else f"/scalars_{index + 1}"
+
+
+def scalar_block_topic(index: int) -> str:
+    """Topic of the sample blocks of the ``index``-th (0-based) set of scalar names."""
+    return "/blocks" + scalar_set_topic(index)
+
+
+def wrench_block_topic(name: str) -> str:
+    """Topic of the sample blocks of wrench ``name``."""
+    return "/blocks" + wrench_topic(name)
 
 
 def skeleton_joints_topic(name: str) -> str:
@@ -194,8 +235,10 @@ class ChannelInfo:
         schema_name: e.g. "foxglove.SceneUpdate", "hrcstudy.Scalar".
         message_encoding: "protobuf" or "json".
         message_count: messages readable in the file.
-        t_start: time of the first readable message [s since trial start], NaN if none.
-        t_end: time of the last readable message [s since trial start], NaN if none.
+        t_start: time of the first readable sample [s since trial start], NaN if none.
+        t_end: time of the last readable sample [s since trial start], NaN if none.
+        sample_count: readable samples: rows of a sample-block channel (``scalar_block``,
+            ``wrench_block``, many per message), messages of any other channel.
     """
 
     topic: str
@@ -206,6 +249,7 @@ class ChannelInfo:
     message_count: int
     t_start: float
     t_end: float
+    sample_count: int
 
 
 @dataclass(frozen=True)
@@ -392,7 +436,7 @@ def _scan(path: str | Path, keep: Callable[[Channel], bool] | None = None) -> _S
     return scan
 
 
-_KINDS = ("scalar", "scalar_set", "skeleton_joints", "skeleton_scene", "transform", "wrench", "event", "image")
+_KINDS = typing.get_args(ChannelKind)[:-1]
 
 
 def _kind(channel: Channel) -> ChannelKind:
@@ -404,8 +448,51 @@ def _seconds(log_time_ns: int, start_ns: int) -> float:
     return (log_time_ns - start_ns) / 1e9
 
 
+_BLOCK_KINDS: tuple[ChannelKind, ...] = ("scalar_block", "wrench_block")
+
+
+class _Block(NamedTuple):
+    channel: Channel
+    columns: list[str]
+    log_times: np.ndarray  # (n,) int64 [ns]
+    values: np.ndarray  # (n, len(columns)) float64
+
+
+def _blocks(scan: _Scan, kind: ChannelKind, keep: Callable[[Channel], bool] | None = None) -> list[_Block]:
+    """The kept ``hrcstudy.SampleBlock`` messages of channels of ``kind``, in file order."""
+    factory = DecoderFactory()
+    decoders: dict[int, Callable[[bytes], Any] | None] = {}
+    out: list[_Block] = []
+    for cid, _, data in scan.kept:
+        if cid not in decoders:
+            channel = scan.channels[cid]
+            wanted = _kind(channel) == kind and (keep is None or keep(channel))
+            decoders[cid] = _decoder(factory, channel, scan.schemas.get(channel.schema_id), scan.path) if wanted else None
+        decode = decoders[cid]
+        if decode is not None:
+            channel = scan.channels[cid]
+            try:
+                columns, times, values = decode_sample_block(decode(data), f"{scan.path} topic {channel.topic}")
+            except ValueError as err:
+                raise RecordingError(str(err)) from None
+            out.append(_Block(channel, columns, times, values))
+    return out
+
+
 def _summary(scan: _Scan) -> RecordingSummary:
     start = scan.start_time_ns
+    # Sample blocks: count rows and take the time range from them, not from the messages.
+    samples: dict[int, list[int]] = {}
+    for kind in _BLOCK_KINDS:
+        for block in _blocks(scan, kind):
+            if block.log_times.size:
+                entry = samples.setdefault(block.channel.id, [0, block.log_times.min(), block.log_times.max()])
+                entry[0] += block.log_times.size
+                entry[1] = min(entry[1], int(block.log_times.min()))
+                entry[2] = max(entry[2], int(block.log_times.max()))
+    first_ns, last_ns = dict(scan.first_ns), dict(scan.last_ns)
+    for cid, (_, first, last) in samples.items():
+        first_ns[cid], last_ns[cid] = int(first), int(last)
     infos = []
     for cid, channel in scan.channels.items():
         schema = scan.schemas.get(channel.schema_id)
@@ -418,8 +505,9 @@ def _summary(scan: _Scan) -> RecordingSummary:
                 schema_name=schema.name if schema is not None else "",
                 message_encoding=channel.message_encoding,
                 message_count=count,
-                t_start=_seconds(scan.first_ns[cid], start) if count else float("nan"),
-                t_end=_seconds(scan.last_ns[cid], start) if count else float("nan"),
+                t_start=_seconds(first_ns[cid], start) if count else float("nan"),
+                t_end=_seconds(last_ns[cid], start) if count else float("nan"),
+                sample_count=samples.get(cid, [0])[0] if _kind(channel) in _BLOCK_KINDS else count,
             )
         )
     total = sum(scan.counts.values())
@@ -432,18 +520,18 @@ def _summary(scan: _Scan) -> RecordingSummary:
         metadata=scan.metadata,
         channels=tuple(infos),
         message_count=total,
-        t_start=_seconds(min(scan.first_ns.values()), start) if total else float("nan"),
-        t_end=_seconds(max(scan.last_ns.values()), start) if total else float("nan"),
+        t_start=_seconds(min(first_ns.values()), start) if total else float("nan"),
+        t_end=_seconds(max(last_ns.values()), start) if total else float("nan"),
     )
 
 
 def summarize(path: str | Path) -> RecordingSummary:
-    """Channels, message counts, time range, metadata and completeness of a recording."""
-    return _summary(_scan(path))
+    """Channels, message and sample counts, time range, metadata and completeness of a recording."""
+    return _summary(_scan(path, _keep(_BLOCK_KINDS)))
 
 
 def list_channels(path: str | Path) -> tuple[ChannelInfo, ...]:
-    """The channels of a recording with their readable message counts and time ranges."""
+    """The channels of a recording with their readable message and sample counts and time ranges."""
     return summarize(path).channels
 
 
@@ -533,7 +621,7 @@ def _keep_scalars(names: set[str] | None) -> Callable[[Channel], bool]:
         kind = _kind(channel)
         if kind == "scalar":
             return names is None or channel.metadata.get(NAME_KEY, "") in names
-        if kind == "scalar_set":
+        if kind in ("scalar_set", "scalar_block"):
             return names is None or not names.isdisjoint(_set_names(channel))
         return False
 
@@ -541,21 +629,27 @@ def _keep_scalars(names: set[str] | None) -> Callable[[Channel], bool]:
 
 
 def _scalars(scan: _Scan, names: set[str] | None, wide: bool) -> pd.DataFrame:
-    """Scalars of both layouts (per name, format 1; per call, format 2) as one long table.
+    """Scalars of all layouts (per name, format 1; per call, format 2; sample blocks, format
+    3) as one long table.
 
-    A per-call message expands to one row per name in the message's order, so both layouts
-    give the same rows in the same order (by time, then order of writing).
+    A per-call message or a block row expands to one row per name in the order written.
+    Rows are ordered by time, then by order of writing (per-call messages) or by set in order
+    of first use (blocks); the layouts give the same table whenever the sets are written in
+    the same order at every time step, as a control loop does.
     """
     per_name: dict[int, str] = {}
     per_set: set[int] = set()
+    per_block: set[int] = set()
     for cid, channel in scan.channels.items():
         kind = _kind(channel)
         if kind == "scalar":
             per_name[cid] = channel.metadata.get(NAME_KEY, "")
         elif kind == "scalar_set":
             per_set.add(cid)
+        elif kind == "scalar_block":
+            per_block.add(cid)
     if names is not None:
-        present = set(per_name.values()).union(*(_set_names(scan.channels[cid]) for cid in per_set))
+        present = set(per_name.values()).union(*(_set_names(scan.channels[cid]) for cid in per_set | per_block))
         missing = sorted(names - present)
         if missing:
             raise RecordingError(f"{scan.path}: no scalar channel named {missing}; available: {sorted(present)}")
@@ -576,11 +670,25 @@ def _scalars(scan: _Scan, names: set[str] | None, wide: bool) -> pd.DataFrame:
             times.append(log_time)
             channel.append(per_name[cid])
             value.append(loads(data)["value"])
-    t = (np.array(times, dtype=np.int64) - start) / 1e9 if times else np.empty(0)
     # JSON null (a non-finite value) becomes NaN.
-    values = np.array([np.nan if v is None else v for v in value], dtype=float)
-    order = np.argsort(t, kind="stable")
-    long = _frame({"t": t[order], "channel": pd.Series(np.array(channel, dtype=object)[order] if channel else [], dtype=object), "value": values[order]}, scan)
+    t_parts = [np.array(times, dtype=np.int64)]
+    value_parts = [np.array([np.nan if v is None else v for v in value], dtype=float)]
+    name_parts = [np.array(channel, dtype=object)]
+    set_parts = [np.zeros(len(times), dtype=np.int64)]
+    for block in _blocks(scan, "scalar_block", lambda c: c.id in per_block):
+        take = np.array([names is None or name in names for name in block.columns])
+        columns = np.array(block.columns, dtype=object)[take]
+        n = block.log_times.size
+        t_parts.append(np.repeat(block.log_times, columns.size))
+        name_parts.append(np.tile(columns, n))
+        value_parts.append(block.values[:, take].ravel())
+        set_parts.append(np.full(n * columns.size, int(block.channel.metadata.get(SET_INDEX_KEY, "0"))))
+    t = (np.concatenate(t_parts) - start) / 1e9
+    values = np.concatenate(value_parts)
+    labels = np.concatenate(name_parts)
+    # By time, then (blocks) by set in order of first use; the file order within a set.
+    order = np.lexsort((np.concatenate(set_parts), t))
+    long = _frame({"t": t[order], "channel": pd.Series(labels[order], dtype=object), "value": values[order]}, scan)
     if not wide:
         return long
     table = long.pivot_table(index="t", columns="channel", values="value", aggfunc="last", dropna=False)
@@ -621,13 +729,28 @@ _WRENCH_COLUMNS = ("t", "name", "fx", "fy", "fz", "tx", "ty", "tz")
 
 
 def _wrenches(scan: _Scan, name: str | None) -> pd.DataFrame:
+    """Wrenches of both layouts: a JSON message per call (formats 1, 2) or sample blocks (format 3)."""
+    names = None if name is None else {name}
+    per_call = {c.metadata.get(NAME_KEY, "") for c in scan.channels.values() if _kind(c) == "wrench"}
+    present = per_call | {c.metadata.get(NAME_KEY, "") for c in scan.channels.values() if _kind(c) == "wrench_block"}
+    if names is not None and name not in present:
+        raise RecordingError(f"{scan.path}: no wrench channel named {[name]}; available: {sorted(present)}")
     rows = []
-    for d in _decode(scan, "wrench", None if name is None else {name}):
+    for d in _decode(scan, "wrench", None if names is None else names & per_call):
         f, tq = d.message["force"], d.message["torque"]
         rows.append((d.t, d.channel.metadata.get(NAME_KEY, ""), f["x"], f["y"], f["z"], tq["x"], tq["y"], tq["z"]))
-    data = {c: [r[i] for r in rows] for i, c in enumerate(_WRENCH_COLUMNS)}
+    data: dict[str, Any] = {c: [r[i] for r in rows] for i, c in enumerate(_WRENCH_COLUMNS)}
+    start = scan.start_time_ns
+    for block in _blocks(scan, "wrench_block", lambda c: names is None or c.metadata.get(NAME_KEY, "") in names):
+        if block.columns != list(WRENCH_COLUMNS):
+            raise RecordingError(f"{scan.path}: wrench block on {block.channel.topic} has columns {block.columns}, expected {list(WRENCH_COLUMNS)}")
+        data["t"].extend(((block.log_times - start) / 1e9).tolist())
+        data["name"].extend([block.channel.metadata.get(NAME_KEY, "")] * block.log_times.size)
+        for i, column in enumerate(_WRENCH_COLUMNS[2:]):
+            data[column].extend(block.values[:, i].tolist())
     # JSON null (a non-finite value) becomes NaN here.
-    return _frame(data, scan).astype({c: float for c in _WRENCH_COLUMNS if c != "name"})
+    frame = _frame(data, scan).astype({c: float for c in _WRENCH_COLUMNS if c != "name"})
+    return frame.sort_values("t", kind="stable", ignore_index=True)
 
 
 _LOG_LEVELS = {0: "UNKNOWN", 1: "DEBUG", 2: "INFO", 3: "WARNING", 4: "ERROR", 5: "FATAL"}
@@ -678,7 +801,7 @@ def read_transforms(path: str | Path, child: str | None = None) -> pd.DataFrame:
 
 def read_wrenches(path: str | Path, name: str | None = None) -> pd.DataFrame:
     """Wrenches: ``t`` [s], ``name``, ``fx``, ``fy``, ``fz`` [N], ``tx``, ``ty``, ``tz`` [N m]."""
-    return _wrenches(_scan(path, _keep(["wrench"], None if name is None else {name})), name)
+    return _wrenches(_scan(path, _keep(["wrench", "wrench_block"], None if name is None else {name})), name)
 
 
 def read_events(path: str | Path) -> pd.DataFrame:
@@ -715,7 +838,7 @@ class TrialData:
 
 def read_trial(path: str | Path) -> TrialData:
     """Read a recording's scalars, skeletons, transforms, wrenches and events in one pass."""
-    scan = _scan(path, _keep(["scalar", "scalar_set", "skeleton_joints", "transform", "wrench", "event"]))
+    scan = _scan(path, _keep(["scalar", "scalar_set", "scalar_block", "skeleton_joints", "transform", "wrench", "wrench_block", "event"]))
     names = sorted({c.metadata.get(NAME_KEY, "") for c in scan.channels.values() if _kind(c) == "skeleton_joints"})
     return TrialData(
         summary=_summary(scan),

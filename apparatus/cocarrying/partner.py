@@ -770,8 +770,13 @@ class VirtualPartner:
 
         Built with :func:`apparatus.body.kinematics.body_points`: facing -x (yaw 180 deg),
         both arms at (q2, q3) (two hands on the handle), knees bent for the squat, lifted by
-        the brick.
+        the brick. :meth:`skeleton_pose` and :func:`skeletons` give the same in batches.
         """
+        pose, pelvis_z = self.skeleton_pose()
+        return skeletons(self.body, pose[None], np.array([pelvis_z]))[0]
+
+    def skeleton_pose(self) -> tuple[np.ndarray, float]:
+        """The pose array (N_POSE,) (angles in degrees) of :meth:`skeleton` and the pelvis height [m]."""
         q1, q2, q3 = (math.degrees(v) for v in self.q)
         pose = np.zeros(N_POSE)
         pose[INDEX["pelvis_x"]] = self.pelvis[0]
@@ -787,9 +792,18 @@ class VirtualPartner:
         for side in ("right", "left"):
             pose[INDEX[f"{side}_hip_flexion"]] = bend
             pose[INDEX[f"{side}_knee_flexion"]] = 2.0 * bend
-        joints = body_points(self.body, pose).joints
-        joints[:, 2] += self.pelvis[2] - joints[0, 2]  # brick and rise on the toes
-        return joints
+        return pose, float(self.pelvis[2])
+
+
+def skeletons(body: BodyDimensions, poses: np.ndarray, pelvis_z: np.ndarray) -> np.ndarray:
+    """Skeletons (n, 17, 3) [m] of ``poses`` (n, N_POSE) from :meth:`VirtualPartner.skeleton_pose`
+    with their pelvis heights (n,) [m] (brick and rise on the toes).
+
+    One batched forward-kinematics call: 15 poses cost about as much as 1.5 single ones.
+    """
+    joints = body_points(body, poses).joints
+    joints[..., 2] += (np.asarray(pelvis_z) - joints[:, 0, 2])[:, None]
+    return joints
 
 
 def partner_body(subject: Subject) -> BodyDimensions:
@@ -810,4 +824,5 @@ __all__ = [
     "partner_body",
     "planar_wrist",
     "sample_traits",
+    "skeletons",
 ]

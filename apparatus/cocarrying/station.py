@@ -73,9 +73,11 @@ from apparatus.cocarrying.partner import (
     footprint_overlap,
     partner_body,
     sample_traits,
+    skeletons,
 )
 from apparatus.cocarrying.robot_model import MobileManipulator, MobileManipulatorParams, build_mobile_manipulator
 from apparatus.cocarrying.wholebody import WholeBodyController, WholeBodyParams, pose_error
+from apparatus.chunks import ChunkBuffer
 from apparatus.ergonomics.gamma import ErgoIndexConfig
 from apparatus.errors import ApparatusError
 from apparatus.interface import (
@@ -192,6 +194,15 @@ class CoCarryingSimSpec(ApparatusSpec):
     )
     transform_rate_hz: float = Field(50.0, gt=0, le=500, description="rate of base and end-effector transforms [Hz]")
     skeleton_rate_hz: float = Field(30.0, gt=0, le=500, description="rate of the partner skeleton [Hz]")
+    record_chunk_s: float = Field(
+        0.5,
+        gt=0,
+        le=10,
+        description=(
+            "trial time buffered before the per-tick samples (scalars, wrist wrench) and the partner "
+            "skeletons are handed to the recorder at once [s]; a SIGKILL loses at most this much more"
+        ),
+    )
     record_joints: bool = Field(True, description="record the nine joint positions at the control rate")
 
     condition_settings: ClassVar[type[ConditionSettings]] = CoCarryingConditionSettings
@@ -544,7 +555,19 @@ class CoCarryingStation:
             trial.accumulate()
             if record:
                 trial.record(recorder)
+        if record:
+            trial.finish_recording(recorder)
         return trial.outcome()
+
+
+RECORDED_SCALARS: tuple[str, ...] = (
+    "q1_h", "q2_h", "q3_h", "gamma_1", "gamma_2", "gamma_3", "gamma_max", "e_norm", "e_x", "e_z",
+    "f_ergo_x", "f_ergo_y", "f_ergo_z", "f_inter_x", "f_inter_y", "f_inter_z",
+    "p_x", "p_y", "p_z", "p_hat_x", "p_hat_y", "p_hat_z",
+)
+"""Scalars a trial records at every tick (then ``q_<joint>`` for each robot joint when
+``record_joints``): the partner's joint angles [deg], γ and its max, the ergonomic error
+e [m], F_ergo and F_inter [N], the DMP position p and the adapted p̂ [m]."""
 
 
 class CoCarryingTrial:
@@ -599,6 +622,14 @@ class CoCarryingTrial:
         self._skeleton_every = max(1, int(round(1.0 / (spec.skeleton_rate_hz * self.dt))))
         model = self.model
         self._joint_names = [f"q_{model.joint(i).name}" for i in range(model.njnt)] if spec.record_joints else []
+        self._scalar_names = RECORDED_SCALARS + tuple(self._joint_names)
+        wrench = ("wrist_fx", "wrist_fy", "wrist_fz", "wrist_tx", "wrist_ty", "wrist_tz")
+        chunk_rows = max(1, int(round(spec.record_chunk_s / self.dt)))
+        self._chunk = ChunkBuffer(self._scalar_names + wrench, chunk_rows)
+        # base x, y, yaw; end effector position and w-x-y-z quaternion; partner pelvis; at the transform rate.
+        self._frames = ChunkBuffer(("x", "y", "yaw", "ee_x", "ee_y", "ee_z", "qw", "qx", "qy", "qz", "px", "py", "pz"),
+                                   chunk_rows // self._transform_every + 2)
+        self._pending_skeletons: list[tuple[float, np.ndarray, float]] = []
         self._sums = dict.fromkeys(("gamma_max", "g1", "g2", "g3", "e", "f_ergo", "f_inter", "discomfort", "exertion"), 0.0)
         self._peaks = dict.fromkeys(("gamma_max", "f_inter", "tracking", "reach", "intrusion"), 0.0)
         self._samples = 0
@@ -699,35 +730,55 @@ class CoCarryingTrial:
         self._samples += 1
 
     def record(self, recorder: Recorder) -> None:
-        """Write this tick's samples: scalars and the wrist wrench at full rate, transforms and skeleton lower."""
+        """Write this tick's samples: scalars and the wrist wrench at full rate, transforms and skeleton lower.
+
+        Rows are buffered and handed over every :attr:`CoCarryingSimSpec.record_chunk_s`;
+        call :meth:`finish_recording` after the last tick to hand over the rest.
+        """
         posture, t = self.posture, self.t
-        q1, q2, q3 = posture.q_deg
-        g1, g2, g3 = posture.gamma
         ex, _, ez = posture.e_world
-        fe, fi, p, ph = self.f_ergo, self.f_inter, self.p, self.p_hat
-        values = {
-            "q1_h": q1, "q2_h": q2, "q3_h": q3, "gamma_1": g1, "gamma_2": g2, "gamma_3": g3,
-            "gamma_max": posture.gamma_max, "e_norm": math.hypot(ex, ez), "e_x": ex, "e_z": ez,
-            "f_ergo_x": float(fe[0]), "f_ergo_y": float(fe[1]), "f_ergo_z": float(fe[2]),
-            "f_inter_x": float(fi[0]), "f_inter_y": float(fi[1]), "f_inter_z": float(fi[2]),
-            "p_x": float(p[0]), "p_y": float(p[1]), "p_z": float(p[2]),
-            "p_hat_x": float(ph[0]), "p_hat_y": float(ph[1]), "p_hat_z": float(ph[2]),
-        }
-        for name, value in zip(self._joint_names, self.q.tolist()):
-            values[name] = value
-        recorder.scalars(t, values)
-        recorder.wrench("wrist_ft", t, fi, self.torque)
+        fi = self.f_inter.tolist()
+        # RECORDED_SCALARS, the joints, then the wrist wrench: one row a tick (apparatus.chunks).
+        full = self._chunk.append(t, (
+            *posture.q_deg, *posture.gamma, posture.gamma_max, math.hypot(ex, ez), ex, ez,
+            *self.f_ergo.tolist(), *fi, *self.p.tolist(), *self.p_hat.tolist(),
+            *(self.q.tolist() if self._joint_names else ()), *fi, *self.torque.tolist(),
+        ))
         while self._events and self._events[0][0] <= t:
             recorder.event(t, self._events.pop(0)[1])
         k = self.k - 1
         if k % self._transform_every == 0:
-            yaw = float(self.q[2])
-            recorder.transform("world", "base", t, np.array([self.q[0], self.q[1], 0.0]),
-                               np.array([math.cos(0.5 * yaw), 0.0, 0.0, math.sin(0.5 * yaw)]))
-            recorder.transform("world", "ee", t, self.position, self.quat)
-            recorder.transform("world", "partner_pelvis", t, np.array(self.partner.pelvis), np.array([0.0, 0.0, 0.0, 1.0]))
+            q0, q1, q2 = self.q.tolist()[:3]
+            self._frames.append(t, (q0, q1, q2, *self.position.tolist(), *self.quat.tolist(), *self.partner.pelvis))
         if k % self._skeleton_every == 0:
-            recorder.skeleton("partner", t, self.partner.skeleton())
+            self._pending_skeletons.append((t, *self.partner.skeleton_pose()))
+        if full:
+            self.finish_recording(recorder)
+
+    def finish_recording(self, recorder: Recorder) -> None:
+        """Hand what :meth:`record` holds to ``recorder``: the buffered per-tick rows and the
+        partner skeletons (computed here, in one batched forward-kinematics call)."""
+        # Everything at once, every record_chunk_s: the recorder's code and buffers stay out
+        # of the control loop's caches between chunks (measured in bench_trial_recording.py).
+        t, values = self._chunk.take()
+        if t.size:
+            n = len(self._scalar_names)
+            recorder.scalar_chunk(t, self._scalar_names, values[:, :n])
+            recorder.wrench_chunk("wrist_ft", t, values[:, n : n + 3], values[:, n + 3 :])
+        times, frames = self._frames.take()
+        if times.size:
+            n, zero = times.size, np.zeros(times.size)
+            half_yaw = 0.5 * frames[:, 2]
+            base = np.column_stack((np.cos(half_yaw), zero, zero, np.sin(half_yaw)))
+            recorder.transform_chunk("world", "base", times, np.column_stack((frames[:, :2], zero)), base)
+            recorder.transform_chunk("world", "ee", times, frames[:, 3:6], frames[:, 6:10])
+            facing_back = np.tile([0.0, 0.0, 0.0, 1.0], (n, 1))  # the partner faces -x: yaw 180 deg
+            recorder.transform_chunk("world", "partner_pelvis", times, frames[:, 10:13], facing_back)
+        pending, self._pending_skeletons = self._pending_skeletons, []
+        if pending:
+            times, poses, pelvis_z = zip(*pending)
+            for ti, joints in zip(times, skeletons(self.partner.body, np.array(poses), np.array(pelvis_z))):
+                recorder.skeleton("partner", ti, joints)
 
     def outcome(self) -> Outcome:
         """The trial's measures (see :data:`TRIAL_MEASURES`), course log and events."""

@@ -38,6 +38,18 @@ class CheckingRecorder:
         assert values and all(SNAKE.match(k) for k in values), values.keys()
         assert all(isinstance(v, float) for v in values.values())
 
+    def scalar_chunk(self, t, names, values):
+        t, values = np.asarray(t), np.asarray(values)
+        assert t.ndim == 1 and values.shape == (t.size, len(names)) and np.isfinite(t).all() and (np.diff(t) > 0).all()
+        for ti, row in zip(t.tolist(), values.tolist()):
+            self.scalars(ti, dict(zip(names, row)))
+
+    def wrench_chunk(self, name, t, force, torque):
+        t = np.asarray(t)
+        assert np.asarray(force).shape == np.asarray(torque).shape == (t.size, 3)
+        for ti, f, tq in zip(t.tolist(), force, torque):
+            self.wrench(name, ti, f, tq)
+
     def skeleton(self, name, t, joints):
         self._t(t)
         assert np.asarray(joints).shape == (17, 3) and np.isfinite(joints).all()
@@ -46,6 +58,12 @@ class CheckingRecorder:
         self._t(t)
         assert np.asarray(translation).shape == (3,)
         assert abs(np.linalg.norm(quaternion_wxyz) - 1.0) < 1e-6
+
+    def transform_chunk(self, parent, child, t, translations, quaternions_wxyz):
+        t = np.asarray(t)
+        assert np.asarray(translations).shape == (t.size, 3) and np.asarray(quaternions_wxyz).shape == (t.size, 4)
+        for ti, p, q in zip(t.tolist(), translations, quaternions_wxyz):
+            self.transform(parent, child, ti, p, q)
 
     def wrench(self, name, t, force, torque):
         self._t(t)

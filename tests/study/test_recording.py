@@ -47,15 +47,17 @@ def _jpeg(value: int) -> bytes:
 
 
 LAYOUTS = {
-    "per_call+template": {},  # the defaults
+    "block+template": {},  # the defaults (format 3)
+    "per_call+template": {"scalar_layout": "per_call"},  # format 2's writer
     "per_name+sdk": {"scalar_layout": "per_name", "protobuf_encoding": "sdk"},  # format 1's writer
 }
 
 
 @pytest.fixture(params=list(LAYOUTS))
 def recorded(tmp_path, request):
-    """A closed recording with every channel type, and what was written into it (in both
-    writer layouts: the defaults, and per-name scalars with SDK-typed protobuf messages)."""
+    """A closed recording with every channel type, and what was written into it (in every
+    writer layout: the defaults, per-call JSON scalars, and per-name scalars with SDK-typed
+    protobuf messages)."""
     path = tmp_path / "trial.mcap"
     written = {"t": [], "true": [], "est": [], "layout": request.param}
     with McapTrialRecorder(path, START_NS, META, RecordingParams(scene_rate_hz=None, **LAYOUTS[request.param])) as rec:
@@ -92,8 +94,12 @@ def test_round_trip_scalars(recorded):
     np.testing.assert_array_equal(cap["value"].to_numpy(), 5.0 + np.arange(200))
     gamma = long[long["channel"] == "gamma"]["value"].to_numpy()
     assert math.isnan(gamma[3]) and gamma[4] == 2.0
-    # JSON has no infinity: non-finite values are stored as null and read as NaN.
-    assert long[long["channel"] == "inf"]["value"].isna().all()
+    if written["layout"].startswith("block"):
+        # Sample blocks hold the doubles' bits: infinity stays infinity.
+        assert np.isposinf(long[long["channel"] == "inf"]["value"]).all()
+    else:
+        # JSON has no infinity: non-finite values are stored as null and read as NaN.
+        assert long[long["channel"] == "inf"]["value"].isna().all()
     wide = read_scalars(path, ["cap", "gamma"], wide=True)
     assert list(wide.columns) == ["cap", "gamma"] and len(wide) == 200
     assert wide["cap"].iloc[10] == 15.0
@@ -140,10 +146,14 @@ def test_metadata_and_summary(recorded):
     assert summary.complete and summary.status == "finished"
     assert summary.start_time_ns == START_NS
     topics = {c.topic: c for c in summary.channels}
-    per_call = written["layout"].startswith("per_call")
-    assert meta["hrcstudy.recording"]["format_version"] == "2"
-    assert meta["hrcstudy.recording"]["scalar_layout"] == ("per_call" if per_call else "per_name")
-    scalar_topics = {"/scalars"} if per_call else {"/scalars/cap", "/scalars/gamma", "/scalars/inf"}
+    layout = written["layout"].split("+")[0]
+    assert meta["hrcstudy.recording"]["format_version"] == "3"
+    assert meta["hrcstudy.recording"]["scalar_layout"] == layout
+    scalar_topics = {
+        "block": {"/scalars", "/blocks/scalars", "/blocks/wrench/wrist"},
+        "per_call": {"/scalars"},
+        "per_name": {"/scalars/cap", "/scalars/gamma", "/scalars/inf"},
+    }[layout]
     assert set(topics) == scalar_topics | {
         "/skeleton/true/joints",
         "/skeleton/true/scene",
@@ -157,6 +167,16 @@ def test_metadata_and_summary(recorded):
     assert topics["/tf"].message_count == 200 and topics["/events"].message_count == 4
     assert topics["/camera/front/image"].kind == "image" and topics["/camera/front/image"].name == "front"
     assert summary.t_start == 0.0 and summary.t_end == pytest.approx(0.398)
+    if layout == "block":
+        # Every sample in blocks; the JSON previews at 50 Hz (every 10th of 500 Hz).
+        block, preview = topics["/blocks/scalars"], topics["/scalars"]
+        assert (block.kind, block.schema_name, block.message_encoding) == ("scalar_block", "hrcstudy.SampleBlock", "protobuf")
+        assert block.sample_count == 200 and block.t_end == pytest.approx(0.398)
+        assert (preview.kind, preview.message_count, preview.sample_count) == ("scalar_preview", 20, 20)
+        assert topics["/blocks/wrench/wrist"].sample_count == 200 and topics["/wrench/wrist"].message_count == 20
+        assert topics["/wrench/wrist"].kind == "wrench_preview"
+    else:
+        assert topics["/wrench/wrist"].message_count == 200 and topics["/wrench/wrist"].kind == "wrench"
 
 
 def test_log_times_are_wall_clock(recorded):
@@ -250,13 +270,16 @@ def test_json_schemas_describe_the_messages(recorded):
         reader = make_reader(f)
         seen = {}
         for schema, channel, message in reader.iter_messages(topics=["/scalars", "/scalars/cap", "/wrench/wrist"]):
-            seen.setdefault(schema.name, json.loads(message.data))
-    scalar_name = "hrcstudy.Scalars" if written["layout"].startswith("per_call") else "hrcstudy.Scalar"
-    scalar_schema = json.loads(schemas[scalar_name].data)
+            if channel.message_encoding == "json":
+                seen.setdefault(schema.name, json.loads(message.data))
     wrench_schema = json.loads(schemas["hrcstudy.Wrench"].data)
-    assert schemas[scalar_name].encoding == "jsonschema"
-    assert scalar_schema["title"] == scalar_name and scalar_schema["type"] == "object"
-    assert set(seen[scalar_name]) == set(scalar_schema["properties"]) == set(scalar_schema["required"])
+    # The block layout previews its (identifier-named) scalars in protobuf: see test_preview_*.
+    scalar_name = {"block": None, "per_call": "hrcstudy.Scalars", "per_name": "hrcstudy.Scalar"}[written["layout"].split("+")[0]]
+    if scalar_name is not None:
+        scalar_schema = json.loads(schemas[scalar_name].data)
+        assert schemas[scalar_name].encoding == "jsonschema"
+        assert scalar_schema["title"] == scalar_name and scalar_schema["type"] == "object"
+        assert set(seen[scalar_name]) == set(scalar_schema["properties"]) == set(scalar_schema["required"])
     if scalar_name == "hrcstudy.Scalars":
         # Foxglove plots /scalars.cap: one number field per name, beside the time.
         assert set(scalar_schema["properties"]) == {"t", "cap", "gamma", "inf"}
@@ -283,10 +306,10 @@ def _foxglove_can_parse(schema: dict, where: str = "") -> None:
 
 
 def test_json_schemas_are_readable_by_foxglove(recorded):
-    path, _ = recorded
+    path, written = recorded
     schemas = _file_schemas(path)
-    names = [name for name in ("hrcstudy.Scalar", "hrcstudy.Scalars", "hrcstudy.Wrench") if name in schemas]
-    assert len(names) == 2
+    names = [name for name in ("hrcstudy.Scalar", "hrcstudy.Scalars", "hrcstudy.Wrench") if name in schemas and schemas[name].encoding == "jsonschema"]
+    assert len(names) == (1 if written["layout"].startswith("block") else 2)
     for name in names:
         _foxglove_can_parse(json.loads(schemas[name].data), name)
     with pytest.raises(AssertionError):  # the checker does reject what Foxglove rejects
@@ -422,7 +445,7 @@ def test_file_is_chunked_indexed_and_readable_by_the_mcap_library(recorded):
         messages = sum(1 for _ in reader.iter_messages())
     assert summary.statistics.message_count == messages == summarize(path).message_count
     assert len(summary.chunk_indexes) > 1
-    assert all(index.compression == "zstd" and index.message_index_offsets for index in summary.chunk_indexes)
+    assert all(index.compression == "lz4" and index.message_index_offsets for index in summary.chunk_indexes)
     assert {m.name for m in summary.metadata_indexes} == {"hrcstudy.trial", "hrcstudy.recording", "hrcstudy.trial_end"}
 
 
@@ -488,7 +511,7 @@ def test_scalar_layouts_read_back_the_same_table(tmp_path):
             calls.append((t, {"noise": -0.0, "gamma": 7.0, "cap": 8.0, 'odd "%r" name': 9.0}))  # same set, other order
             calls.append((t, {"t": 3.0, "cap": 4.0}))
     tables = {}
-    for layout in ("per_call", "per_name"):
+    for layout in ("block", "per_call", "per_name"):
         path = tmp_path / f"{layout}.mcap"
         with McapTrialRecorder(path, START_NS, META, RecordingParams(scalar_layout=layout)) as rec:
             for t, values in calls:
@@ -496,8 +519,16 @@ def test_scalar_layouts_read_back_the_same_table(tmp_path):
             rec.scalars(1.0, {})
         tables[layout] = (read_scalars(path), read_scalars(path, ["cap", "f_inter"], wide=True), summarize(path))
     (long_call, wide_call, summary_call), (long_name, wide_name, _) = tables["per_call"], tables["per_name"]
+    long_block, wide_block, summary_block = tables["block"]
     assert len(long_name) == sum(len(v) for _, v in calls)
     pd.testing.assert_frame_equal(long_call, long_name, check_exact=True)
+    # Blocks keep infinity (JSON cannot); otherwise the same table, bit for bit.
+    assert np.isposinf(long_block["value"]).sum() == 1
+    pd.testing.assert_frame_equal(long_block.replace(np.inf, np.nan), long_call, check_exact=True)
+    pd.testing.assert_frame_equal(wide_block.replace(np.inf, np.nan), wide_call, check_exact=True)
+    blocks = {c.topic: c for c in summary_block.channels if c.kind == "scalar_block"}
+    # One block channel per ordered set of names (the reordered set and the one holding "t" too).
+    assert len(blocks) == 4 and sum(c.sample_count for c in blocks.values()) == len(calls)
     written = np.array([v["noise"] for _, v in calls if "noise" in v])
     np.testing.assert_array_equal(long_call.loc[long_call["channel"] == "noise", "value"].to_numpy(), written)
     pd.testing.assert_frame_equal(wide_call, wide_name, check_exact=True)
@@ -511,12 +542,129 @@ def test_scalar_layouts_read_back_the_same_table(tmp_path):
         read_scalars(tmp_path / "per_call.mcap", ["nope"])
 
 
-def test_non_finite_wrench_values_read_as_nan(tmp_path):
+@pytest.mark.parametrize("layout", ["block", "per_call"])
+def test_non_finite_wrench_values_read_back(tmp_path, layout):
     path = tmp_path / "wrench.mcap"
-    with McapTrialRecorder(path, START_NS, META) as rec:
+    with McapTrialRecorder(path, START_NS, META, RecordingParams(scalar_layout=layout)) as rec:
         rec.wrench("wrist", 0.0, np.array([1.0, math.nan, 3.0]), np.array([math.inf, 0.5, -0.25]))
         rec.wrench("wrist", 0.002, np.array([1.0, 2.0, 3.0]), np.array([0.0, 0.5, -0.25]))
     wr = read_wrenches(path)
     first, second = wr[["fx", "fy", "fz", "tx", "ty", "tz"]].to_numpy()
-    np.testing.assert_array_equal(first, [1.0, np.nan, 3.0, np.nan, 0.5, -0.25])
+    # Blocks keep the doubles' bits; JSON has no infinity and stores null, read as NaN.
+    np.testing.assert_array_equal(first, [1.0, np.nan, 3.0, np.inf if layout == "block" else np.nan, 0.5, -0.25])
     np.testing.assert_array_equal(second, [1.0, 2.0, 3.0, 0.0, 0.5, -0.25])
+    with pytest.raises(RecordingError, match=r"no wrench channel named \['elbow'\]"):
+        read_wrenches(path, "elbow")
+
+
+def _decoded_topic(path, topic):
+    with path.open("rb") as f:
+        return [(channel, message, decoded) for _, channel, message, decoded in make_reader(f, decoder_factories=[DecoderFactory()]).iter_decoded_messages(topics=[topic])]
+
+
+def test_preview_is_a_protobuf_message_per_sample_at_the_preview_rate(tmp_path):
+    """Foxglove plots /scalars.<name>: the protobuf preview decodes, with the library, to the
+    very samples written, at most at preview_rate_hz; the blocks hold every sample."""
+    path = tmp_path / "preview.mcap"
+    names = ["q1_h", "gamma_max", "f_inter_x"]
+    rows = np.array([(0.5 * k, math.nan if k == 40 else -float(k), 1e-300 * k) for k in range(500)])
+    t = np.arange(500) / 500.0
+    with McapTrialRecorder(path, START_NS, META, RecordingParams(preview_rate_hz=25.0)) as rec:
+        for start in range(0, 500, 125):  # four chunks of a quarter second
+            rec.scalar_chunk(t[start : start + 125], names, rows[start : start + 125])
+    previews = _decoded_topic(path, "/scalars")
+    assert len(previews) == 25  # 1 s at 25 Hz, from a 500 Hz stream
+    schema = _file_schemas(path)["hrcstudy.Scalars"]
+    assert schema.encoding == "protobuf"
+    fields = [(f.name, f.number, f.type) for f in _messages(schema)["hrcstudy.Scalars"].field]
+    assert fields == [("t", 16, 1), ("q1_h", 17, 1), ("gamma_max", 18, 1), ("f_inter_x", 19, 1)]
+    for i, (channel, message, decoded) in enumerate(previews):
+        k = 20 * i
+        assert channel.metadata["hrcstudy.kind"] == "scalar_preview"
+        assert message.log_time == START_NS + round(k / 500.0 * 1e9)
+        assert decoded.t == t[k] and (decoded.q1_h, decoded.f_inter_x) == (rows[k, 0], rows[k, 2])
+        assert math.isnan(decoded.gamma_max) if k == 40 else decoded.gamma_max == rows[k, 1]
+    # The reader reads the blocks (every sample), never the preview.
+    wide = read_scalars(path, wide=True)
+    assert len(wide) == 500
+    np.testing.assert_array_equal(wide[names].to_numpy(), rows)
+
+
+def test_names_protobuf_cannot_hold_are_previewed_in_json(tmp_path):
+    path = tmp_path / "odd.mcap"
+    with McapTrialRecorder(path, START_NS, META) as rec:
+        rec.scalars(0.0, {"cap neck": 1.0, "γ": 2.0})
+        rec.scalars(0.0, {"fooBar": 1.0, "foo_bar": 2.0})  # proto3 JSON names clash
+        rec.scalars(0.0, {"t": 1.0, "x": 2.0})  # the JSON preview's time key: blocks only
+    topics = {c.topic: c for c in summarize(path).channels}
+    assert topics["/scalars"].message_encoding == topics["/scalars_2"].message_encoding == "json"
+    assert "/scalars_3" not in topics and topics["/blocks/scalars_3"].sample_count == 1
+    with path.open("rb") as f:
+        (_, _, message), = make_reader(f).iter_messages(topics=["/scalars"])
+    assert json.loads(message.data) == {"t": 0.0, "cap neck": 1.0, "γ": 2.0}
+    assert read_scalars(path, ["t", "x", "γ"])["value"].tolist() == [2.0, 1.0, 2.0]
+
+
+@pytest.mark.parametrize("layout", ["block", "per_call", "per_name"])
+def test_chunks_record_what_samples_record(tmp_path, layout):
+    """scalar_chunk and wrench_chunk store what a scalars() or wrench() call per sample
+    would, previews included; chunks of any length, and bad chunks are refused whole."""
+    names = ["a", "b", "c"]
+    t = np.arange(600) / 500.0
+    values = np.column_stack((np.arange(600.0), -np.arange(600.0), np.arange(600) / 7.0))
+    values[17, 1] = math.nan
+    force, torque = values, values[:, ::-1] * 0.5
+    files = {}
+    for api in ("samples", "chunks"):
+        path = files[api] = tmp_path / f"{api}.mcap"
+        with McapTrialRecorder(path, START_NS, META, RecordingParams(scalar_layout=layout)) as rec:
+            if api == "samples":
+                for k in range(600):
+                    rec.scalars(t[k], dict(zip(names, values[k].tolist())))
+                    rec.wrench("ft", t[k], force[k], torque[k])
+            else:
+                for start, stop in ((0, 1), (1, 250), (250, 250), (250, 600)):
+                    rec.scalar_chunk(t[start:stop], names, values[start:stop])
+                    rec.wrench_chunk("ft", t[start:stop], force[start:stop], torque[start:stop])
+    pd.testing.assert_frame_equal(read_scalars(files["samples"]), read_scalars(files["chunks"]), check_exact=True)
+    pd.testing.assert_frame_equal(read_wrenches(files["samples"]), read_wrenches(files["chunks"]), check_exact=True)
+    counts = [{c.topic: (c.message_count if "blocks" not in c.topic else c.sample_count) for c in summarize(f).channels} for f in files.values()]
+    assert counts[0] == counts[1]
+    with McapTrialRecorder(tmp_path / "bad.mcap", START_NS, META, RecordingParams(scalar_layout=layout)) as rec:
+        with pytest.raises(RecordingError, match="distinct names"):
+            rec.scalar_chunk(t[:2], ["a", "a"], values[:2, :2])
+        with pytest.raises(RecordingError, match=r"expected t \(n,\) and values \(n, 3\)"):
+            rec.scalar_chunk(t[:2], names, values[:3])
+        with pytest.raises(RecordingError, match="finite"):
+            rec.scalar_chunk(np.array([0.0, math.nan]), names, values[:2])
+        with pytest.raises(RecordingError, match=r"force \(n, 3\)"):
+            rec.wrench_chunk("ft", t[:2], force[:2], torque[:3])
+        rec.scalar_chunk(t[:1], names, values[:1])
+    assert read_scalars(tmp_path / "bad.mcap")["value"].tolist() == [0.0, -0.0, 0.0]
+
+
+@pytest.mark.parametrize("encoding", ["template", "sdk"])
+def test_transform_chunks_record_what_transform_calls_record(tmp_path, encoding):
+    t = np.arange(40) / 50.0
+    angles = 0.1 * np.arange(40)
+    translations = np.column_stack((np.sin(angles), np.cos(angles), 0.01 * np.arange(40)))
+    quaternions = np.column_stack((np.cos(angles / 2), np.zeros(40), np.zeros(40), np.sin(angles / 2)))
+    files = {}
+    for api in ("calls", "chunks"):
+        path = files[api] = tmp_path / f"{api}.mcap"
+        with McapTrialRecorder(path, START_NS, META, RecordingParams(protobuf_encoding=encoding)) as rec:
+            if api == "calls":
+                for k in range(40):
+                    rec.transform("world", "base", t[k], translations[k], quaternions[k])
+                    rec.transform("world", "ee", t[k], -translations[k], quaternions[k])
+            else:
+                rec.transform_chunk("world", "base", t[:25], translations[:25], quaternions[:25])
+                rec.transform_chunk("world", "ee", t[:25], -translations[:25], quaternions[:25])
+                rec.transform_chunk("world", "base", t[25:], translations[25:], quaternions[25:])
+                rec.transform_chunk("world", "ee", t[25:], -translations[25:], quaternions[25:])
+    pd.testing.assert_frame_equal(read_transforms(files["calls"]), read_transforms(files["chunks"]), check_exact=True)
+    with McapTrialRecorder(tmp_path / "bad.mcap", START_NS, META) as rec:
+        with pytest.raises(RecordingError, match="quaternion 1 has norm"):
+            rec.transform_chunk("world", "ee", t[:2], translations[:2], quaternions[:2] * [[1.0], [2.0]])
+        with pytest.raises(RecordingError, match=r"translations \(n, 3\)"):
+            rec.transform_chunk("world", "ee", t[:2], translations[:3], quaternions[:2])

@@ -42,27 +42,33 @@ def _write(path: Path, ticks: int, params: RecordingParams) -> None:
             rec.wrench("wrist", t, np.array([0.0, 0.0, k]), np.zeros(3))
 
 
-@pytest.mark.parametrize("layout", ["per_call", "per_name"])
+@pytest.mark.parametrize("layout", ["block", "per_call", "per_name"])
 def test_complete_file_lists_channels_and_range(tmp_path, layout):
     path = tmp_path / "whole.mcap"
     _write(path, 100, RecordingParams(scalar_layout=layout))
     assert is_complete(path)
     assert time_range(path) == (0.0, pytest.approx(0.198))
     channels = {c.topic: c for c in list_channels(path)}
-    topic, kind = ("/scalars", "scalar_set") if layout == "per_call" else ("/scalars/k", "scalar")
-    assert channels[topic].kind == kind and channels[topic].message_count == 100
-    assert channels[topic].schema_name == ("hrcstudy.Scalars" if layout == "per_call" else "hrcstudy.Scalar")
+    topic, kind, schema, messages = {
+        "block": ("/blocks/scalars", "scalar_block", "hrcstudy.SampleBlock", 1),
+        "per_call": ("/scalars", "scalar_set", "hrcstudy.Scalars", 100),
+        "per_name": ("/scalars/k", "scalar", "hrcstudy.Scalar", 100),
+    }[layout]
+    assert channels[topic].kind == kind and channels[topic].schema_name == schema
+    assert channels[topic].message_count == messages and channels[topic].sample_count == 100
+    assert channels[topic].t_end == pytest.approx(0.198)
     assert channels["/skeleton/true/joints"].schema_name == "foxglove.PointCloud"
     assert channels["/wrench/wrist"].message_encoding == "json"
 
 
-def test_every_cut_of_a_file_reads_a_prefix_of_it(tmp_path):
+@pytest.mark.parametrize("compression", ["lz4", "zstd"])
+def test_every_cut_of_a_file_reads_a_prefix_of_it(tmp_path, compression):
     """Cut a finished file at many byte offsets: each cut reads, and reads a prefix."""
     with pytest.raises(RecordingError, match="is not an MCAP file"):
         (tmp_path / "seven.mcap").write_bytes(b"\x89MCAP0\r")
         summarize(tmp_path / "seven.mcap")
     path = tmp_path / "whole.mcap"
-    _write(path, 400, RecordingParams(chunk_size_bytes=4096, flush_interval_s=None))
+    _write(path, 400, RecordingParams(chunk_size_bytes=4096, flush_interval_s=None, compression=compression))
     data = path.read_bytes()
     full = read_scalars(path, ["k"])["value"].to_numpy()
     assert len(full) == 400
@@ -74,7 +80,7 @@ def test_every_cut_of_a_file_reads_a_prefix_of_it(tmp_path):
         cut_path.write_bytes(data[:offset])
         summary = summarize(cut_path)
         assert not summary.complete and summary.status in (None, "finished")
-        has_k = any(c.topic == "/scalars" for c in summary.channels)
+        has_k = any(c.topic == "/blocks/scalars" for c in summary.channels)
         values = read_scalars(cut_path, ["k"])["value"].to_numpy() if has_k else np.array([])
         if len(values):
             np.testing.assert_array_equal(values, np.arange(len(values)))  # no gap, no garbage

@@ -20,6 +20,7 @@ from apparatus.cocarrying.partner import (
     footprint_overlap,
     planar_wrist,
     sample_traits,
+    skeletons,
 )
 from apparatus.ergonomics.gamma import (
     ErgoIndexConfig,
@@ -326,6 +327,23 @@ def test_skeleton_has_the_partners_posture_and_holds_the_handle():
     assert right_wrist[1] == pytest.approx(handle[1], abs=1e-9)  # the pelvis started lined up
     assert joints[0, 2] == pytest.approx(partner.pelvis[2], abs=1e-12)
     assert min(joints[3, 2], joints[6, 2]) == pytest.approx(_body(1.75, 0.57).ankle_height, abs=1e-9)
+
+
+def test_batched_skeletons_are_the_single_ones():
+    partner = _partner(1.75, 0.57)
+    handle = np.array([1.0, 0.4, 0.85])
+    partner.reset(handle)
+    singles, poses, heights = [], [], []
+    for k in range(6):
+        partner.squat_m = -0.02 * k
+        partner.pelvis[2] = partner.hip_height + partner.squat_m
+        partner.observe(handle + np.array([0.01 * k, 0.0, -0.01 * k]))
+        singles.append(partner.skeleton())
+        pose, height = partner.skeleton_pose()
+        poses.append(pose)
+        heights.append(height)
+    batch = skeletons(partner.body, np.array(poses), np.array(heights))
+    np.testing.assert_allclose(batch, np.array(singles), rtol=0, atol=1e-12)
 
 
 def test_calls_out_of_order_and_bad_inputs_are_named():

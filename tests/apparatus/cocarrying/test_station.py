@@ -42,11 +42,23 @@ class MemoryRecorder:
         for name, value in values.items():
             self.values[name].append(value)
 
+    def scalar_chunk(self, t, names, values):
+        for ti, row in zip(np.asarray(t).tolist(), np.asarray(values).tolist()):
+            self.scalars(ti, dict(zip(names, row)))
+
+    def wrench_chunk(self, name, t, force, torque):
+        for ti, f, tq in zip(np.asarray(t).tolist(), force, torque):
+            self.wrench(name, ti, f, tq)
+
     def skeleton(self, name, t, joints):
         self.skeletons.append((t, np.array(joints)))
 
     def transform(self, parent, child, t, translation, quaternion_wxyz):
         self.transforms[child].append((t, np.array(translation), np.array(quaternion_wxyz)))
+
+    def transform_chunk(self, parent, child, t, translations, quaternions_wxyz):
+        for ti, p, q in zip(np.asarray(t).tolist(), translations, quaternions_wxyz):
+            self.transform(parent, child, ti, p, q)
 
     def wrench(self, name, t, force, torque):
         self.wrenches.append((t, np.array(force), np.array(torque)))
