@@ -6,9 +6,13 @@ Two writer configurations are compared (both selectable through ``RecordingParam
 * ``before``: ``scalar_layout="per_name"`` (one JSON message per scalar name) and
   ``protobuf_encoding="sdk"`` (a foxglove-sdk typed message per skeleton, scene and
   transform): the writer of format version 1;
-* ``after``: the defaults, ``scalar_layout="per_call"`` (one JSON message per
-  ``scalars()`` call) and ``protobuf_encoding="template"`` (protobuf bytes filled into
-  per-shape templates).
+* ``after``: the defaults, ``scalar_layout="block"`` (format 3: every sample in
+  ``hrcstudy.SampleBlock`` messages plus a 50 Hz plot preview) and
+  ``protobuf_encoding="template"`` (protobuf bytes filled into per-shape templates).
+
+Both record a call per sample; a 500 Hz station hands its samples over in chunks instead
+(``Recorder.scalar_chunk`` ...), measured on the real trial by
+``benchmarks/bench_trial_recording.py``.
 
 Prints:
 
@@ -58,7 +62,7 @@ METADATA = {"study_id": "bench", "participant_id": "P01", "condition": "bench", 
 PARTS = ("scalars", "skeleton", "wrench", "transforms", "close")
 WRITERS: dict[str, dict[str, str]] = {
     "before": {"scalar_layout": "per_name", "protobuf_encoding": "sdk"},
-    "after": {"scalar_layout": "per_call", "protobuf_encoding": "template"},
+    "after": {},
 }
 
 

@@ -1,5 +1,6 @@
 """Recording overhead on the project's real 500 Hz trial: one 22.5 s EIB co-carrying trial
-run with a NullRecorder and with the MCAP recorder, alternately, in one process.
+run with a NullRecorder, with the MCAP recorder in the trial's process ("inline") and with
+it in a writer process (study.recording_process, ``hrcstudy run --writer-process``), in turn.
 
 What the co-carrying station records per trial: 31 scalars and the wrist wrench at every
 tick (handed over in 0.5 s chunks), three transforms at 50 Hz, the partner skeleton at
@@ -26,6 +27,7 @@ def main() -> None:
     from apparatus.cocarrying.station import CoCarryingConditionSettings, CoCarryingSimSpec, CoCarryingStation
     from apparatus.interface import NullRecorder, Subject, TrialSpec
     from study.recording import McapTrialRecorder, RecordingParams
+    from study.recording_process import RecordingProcess
     from study.timeseries import summarize
 
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
@@ -37,9 +39,10 @@ def main() -> None:
     station = CoCarryingStation(CoCarryingSimSpec(kind="cocarrying_sim"))
     subject = Subject("P01", 0, None, 1.70, None, 0.54)
     settings = CoCarryingConditionSettings(mode="EIB")
-    wall: dict[str, list[float]] = {"without": [], "with": []}
-    cpu: dict[str, list[float]] = {"without": [], "with": []}
-    with tempfile.TemporaryDirectory() as tmp:
+    kinds = ("without", "inline", "process")
+    wall: dict[str, list[float]] = {kind: [] for kind in kinds}
+    cpu: dict[str, list[float]] = {kind: [] for kind in kinds}
+    with tempfile.TemporaryDirectory() as tmp, RecordingProcess() as writer:
         work = Path(tmp)
         station.enrol(subject, np.random.default_rng(0), work)
         station.prepare(subject, "EIB", settings, np.random.default_rng(1), work)
@@ -47,17 +50,20 @@ def main() -> None:
         station.run_trial(trial, np.random.default_rng(2), NullRecorder(), work)  # warm caches
         path = work / "trial_0.mcap"
         for k in range(args.runs):
-            w0, c0 = time.perf_counter(), time.process_time()
-            station.run_trial(trial, np.random.default_rng(2), NullRecorder(), work)
-            wall["without"].append(time.perf_counter() - w0)
-            cpu["without"].append(time.process_time() - c0)
-            meta = {"study_id": "bench", "participant_id": "P01", "condition": "EIB", "repetition": "1", "attempt": str(k + 1), "seed": "0"}
-            path = work / f"trial_{k}.mcap"
-            w0, c0 = time.perf_counter(), time.process_time()
-            with McapTrialRecorder(path, time.time_ns(), meta, params) as recorder:
-                station.run_trial(trial, np.random.default_rng(2), recorder, work)
-            wall["with"].append(time.perf_counter() - w0)
-            cpu["with"].append(time.process_time() - c0)
+            for kind in kinds:
+                meta = {"study_id": "bench", "participant_id": "P01", "condition": "EIB", "repetition": "1", "attempt": f"{kind}{k}", "seed": "0"}
+                path = work / f"trial_{kind}_{k}.mcap"
+                w0, c0 = time.perf_counter(), time.process_time()
+                if kind == "without":
+                    station.run_trial(trial, np.random.default_rng(2), NullRecorder(), work)
+                elif kind == "inline":
+                    with McapTrialRecorder(path, time.time_ns(), meta, params) as recorder:
+                        station.run_trial(trial, np.random.default_rng(2), recorder, work)
+                else:
+                    with writer.open(path, time.time_ns(), meta, params) as remote:
+                        station.run_trial(trial, np.random.default_rng(2), remote, work)
+                wall[kind].append(time.perf_counter() - w0)
+                cpu[kind].append(time.process_time() - c0)
         summary = summarize(path)
         size = path.stat().st_size
     station.close()
@@ -66,13 +72,15 @@ def main() -> None:
     samples = sum(c.sample_count for c in summary.channels)
     print(f"22.5 s EIB trial, {ticks} ticks at 500 Hz, {args.runs} runs of each kind, compression {params.compression}")
     print(f"file: {size / 1e6:.2f} MB, {messages} messages holding {samples} samples")
-    for label, times in (("wall", wall), ("cpu", cpu)):
-        without, with_ = min(times["without"]), min(times["with"])
-        ratios = np.array(times["with"]) / np.array(times["without"])
+    without = min(wall["without"])
+    print(f"without recording: {without:.3f} s wall ({1e6 * without / ticks:.1f} us per tick)")
+    for kind in kinds[1:]:
+        with_ = min(wall[kind])
+        ratios = np.array(wall[kind]) / np.array(wall["without"])
         print(
-            f"{label:4s}: {without:.3f} s without, {with_:.3f} s with recording (fastest runs): x{with_ / without:.3f} "
-            f"({1e6 * (with_ - without) / ticks:.1f} us per tick, {samples / with_:.0f} samples/s); "
-            f"run-pair ratios median x{np.median(ratios):.3f}, range x{ratios.min():.3f}-x{ratios.max():.3f}; goal < x1.10"
+            f"{kind:7s}: {with_:.3f} s wall (fastest run): x{with_ / without:.3f} ({1e6 * (with_ - without) / ticks:.1f} us per tick, "
+            f"{samples / with_:.0f} samples/s); run ratios median x{np.median(ratios):.3f}, range x{ratios.min():.3f}-x{ratios.max():.3f}; "
+            f"trial process CPU x{min(cpu[kind]) / min(cpu['without']):.3f}; goal < x1.10"
         )
 
 

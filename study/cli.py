@@ -106,9 +106,17 @@ def run(
     protocol: Path = typer.Argument(..., help="protocol file"),
     out_dir: Path = typer.Option(..., "--out", help="study folder (created; an existing one is resumed)"),
     quiet: bool = typer.Option(False, "--quiet", help="no progress bar"),
+    writer_process: bool = typer.Option(
+        False,
+        "--writer-process",
+        help="write trial recordings in a process of their own (a core to spare; the trial never waits for the disk)",
+    ),
 ) -> None:
     """Run (or resume) a whole study."""
+    from contextlib import nullcontext
+
     from study.loading import load_protocol
+    from study.recording_process import RecordingProcess
     from study.runner import run_study
 
     try:
@@ -125,9 +133,9 @@ def run(
     progress = Progress(TextColumn("[bold]{task.description}"), BarColumn(), MofNCompleteColumn(), TimeElapsedColumn(),
                         console=err, disable=quiet or not err.is_terminal, transient=False)
     try:
-        with progress:
+        with progress, (RecordingProcess() if writer_process else nullcontext()) as writer:
             task = progress.add_task(loaded.protocol.study.id, total=n_trials)
-            summary = run_study(loaded, out_dir, apparatus, recorder_factory=_recorder_factory(),
+            summary = run_study(loaded, out_dir, apparatus, recorder_factory=_recorder_factory(writer),
                                 respondent=_respondent(loaded), on_trial=lambda t: progress.advance(task))
     except (StudyError, ApparatusError) as exc:
         _fail(f"{out_dir}: {exc}")
@@ -139,13 +147,16 @@ def run(
               + (f", {summary.administrations_due} questionnaires due for entry" if summary.administrations_due else ""))
 
 
-def _recorder_factory():
-    """Every trial attempt is recorded to its own MCAP file (study.recording)."""
+def _recorder_factory(writer=None):
+    """Every trial attempt is recorded to its own MCAP file (study.recording), by the writer
+    process (study.recording_process) or, when ``writer`` is None, in this process."""
     import time
 
     from study.recording import McapTrialRecorder
 
-    return lambda path, metadata: McapTrialRecorder(path, time.time_ns(), metadata)
+    if writer is None:
+        return lambda path, metadata: McapTrialRecorder(path, time.time_ns(), metadata)
+    return lambda path, metadata: writer.open(path, time.time_ns(), metadata)
 
 
 def _respondent(loaded):

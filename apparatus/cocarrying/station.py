@@ -59,6 +59,7 @@ from typing import ClassVar, Literal
 import mujoco
 import numpy as np
 from pydantic import Field, model_validator
+from threadpoolctl import threadpool_limits
 
 from apparatus.cocarrying.admittance import AdmittanceController, AdmittanceParams
 from apparatus.cocarrying.demonstration import Demonstration, load_shipped_demonstration, read_csv
@@ -550,13 +551,19 @@ class CoCarryingStation:
         """One trial for this partner and course timing (``run_trial`` without the bookkeeping)."""
         trial = self.start_trial(subject, traits, settings, timing)
         record = type(recorder) is not NullRecorder  # nothing to write: skip building the samples
-        for _ in range(self.n_ticks):
-            trial.tick()
-            trial.accumulate()
-            if record:
-                trial.record(recorder)
         if record:
-            trial.finish_recording(recorder)
+            trial.start_recording()
+        # One BLAS thread: the loop's matrices are 9 x 9 to 15 x 9, too small to gain from
+        # threads, and a BLAS worker spinning on the second core competes with the
+        # recording's writer process for it (benchmarks/bench_trial_recording.py).
+        with threadpool_limits(limits=1, user_api="blas"):
+            for _ in range(self.n_ticks):
+                trial.tick()
+                trial.accumulate()
+                if record and trial.record_due:
+                    trial.record(recorder)
+            if record:
+                trial.finish_recording(recorder)
         return trial.outcome()
 
 
@@ -625,7 +632,12 @@ class CoCarryingTrial:
         self._scalar_names = RECORDED_SCALARS + tuple(self._joint_names)
         wrench = ("wrist_fx", "wrist_fy", "wrist_fz", "wrist_tx", "wrist_ty", "wrist_tz")
         chunk_rows = max(1, int(round(spec.record_chunk_s / self.dt)))
-        self._chunk = ChunkBuffer(self._scalar_names + wrench, chunk_rows)
+        self._row_columns = self._scalar_names + wrench
+        self._chunk_rows = chunk_rows
+        # The per-tick rows: None until start_recording() (a trial that records nothing builds none).
+        self._chunk: ChunkBuffer | None = None
+        self._chunk_full = False
+        self.record_due = False
         # base x, y, yaw; end effector position and w-x-y-z quaternion; partner pelvis; at the transform rate.
         self._frames = ChunkBuffer(("x", "y", "yaw", "ee_x", "ee_y", "ee_z", "qw", "qx", "qy", "qz", "px", "py", "pz"),
                                    chunk_rows // self._transform_every + 2)
@@ -669,6 +681,7 @@ class CoCarryingTrial:
                 [px, py, pz], (v0 * tau, v1 * tau, v2 * tau), (fe0 + fi0, fe1 + fi1, fe2 + fi2), tau, t * self._inverse_duration
             )
             f_ergo = self._zero3 if frozen else np.array(fe)
+            p_hat_floats = p_hat
             p_hat = np.array(p_hat)
             inverse_tau = self._inverse_tau
             twist = self._twist
@@ -676,6 +689,7 @@ class CoCarryingTrial:
         else:
             f_ergo = self._zero3
             p_hat = p
+            p_hat_floats = (px, py, pz)
             twist = self._twist
             twist[0], twist[1], twist[2] = v0, v1, v2
         target, rate = self.station._ee_target_floats((qw, qx, qy, qz), (w0, w1, w2))
@@ -690,7 +704,8 @@ class CoCarryingTrial:
             self.fallbacks += 1
         self.qdot_command = command.qdot
         robot.command_velocity(data, command.qdot)
-        q0, q1, q2 = q.tolist()[:3]
+        q_floats = q.tolist()
+        q0, q1, q2 = q_floats[:3]
         if f_ergo is self._zero3:
             fe = (0.0, 0.0, 0.0)
         self.hand = partner.update(handle, (q0, q1, q2), fe)
@@ -699,6 +714,21 @@ class CoCarryingTrial:
         dmp.step(self.dt)
         self.posture, self.f_ergo, self.f_inter, self.torque = posture, f_ergo, f_inter, torque
         self.p, self.p_hat, self.position, self.quat, self.q = p, p_hat, position, quat, q
+        chunk = self._chunk
+        if chunk is not None:
+            # The tick's row, built here from the tick's own floats: a separate method
+            # reading them back from attributes cost 2 to 3 times as much in the 500 Hz loop
+            # (benchmarks/bench_trial_recording.py). RECORDED_SCALARS, the joints, the wrench.
+            ex, _, ez = posture.e_world
+            fi = f_inter.tolist()
+            self._chunk_full = chunk.append(t, (
+                *posture.q_deg, *posture.gamma, posture.gamma_max, math.hypot(ex, ez), ex, ez,
+                *fe, *fi, px, py, pz, *p_hat_floats, *(q_floats if self._joint_names else ()), *fi, *torque.tolist(),
+            ))
+            events = self._events
+            # Whether record() has anything to do this tick (most ticks: no; the row is kept).
+            self.record_due = (self._chunk_full or k % self._transform_every == 0 or k % self._skeleton_every == 0
+                               or bool(events and events[0][0] <= t))
         self.k = k + 1
 
     def accumulate(self) -> None:
@@ -733,17 +763,13 @@ class CoCarryingTrial:
         """Write this tick's samples: scalars and the wrist wrench at full rate, transforms and skeleton lower.
 
         Rows are buffered and handed over every :attr:`CoCarryingSimSpec.record_chunk_s`;
-        call :meth:`finish_recording` after the last tick to hand over the rest.
+        call :meth:`finish_recording` after the last tick to hand over the rest. A tick
+        whose :attr:`record_due` is False has nothing for it (its row is already kept), so
+        the loop may skip the call.
         """
-        posture, t = self.posture, self.t
-        ex, _, ez = posture.e_world
-        fi = self.f_inter.tolist()
-        # RECORDED_SCALARS, the joints, then the wrist wrench: one row a tick (apparatus.chunks).
-        full = self._chunk.append(t, (
-            *posture.q_deg, *posture.gamma, posture.gamma_max, math.hypot(ex, ez), ex, ez,
-            *self.f_ergo.tolist(), *fi, *self.p.tolist(), *self.p_hat.tolist(),
-            *(self.q.tolist() if self._joint_names else ()), *fi, *self.torque.tolist(),
-        ))
+        if self._chunk is None:
+            raise CoCarryingError("record() needs start_recording() before the first tick")
+        t = self.t
         while self._events and self._events[0][0] <= t:
             recorder.event(t, self._events.pop(0)[1])
         k = self.k - 1
@@ -752,15 +778,23 @@ class CoCarryingTrial:
             self._frames.append(t, (q0, q1, q2, *self.position.tolist(), *self.quat.tolist(), *self.partner.pelvis))
         if k % self._skeleton_every == 0:
             self._pending_skeletons.append((t, *self.partner.skeleton_pose()))
-        if full:
+        if self._chunk_full:
             self.finish_recording(recorder)
+
+    def start_recording(self) -> None:
+        """Have each :meth:`tick` keep its row of samples for :meth:`record` (call before the first tick)."""
+        self._chunk = ChunkBuffer(self._row_columns, self._chunk_rows)
+        self._chunk_full = False
 
     def finish_recording(self, recorder: Recorder) -> None:
         """Hand what :meth:`record` holds to ``recorder``: the buffered per-tick rows and the
         partner skeletons (computed here, in one batched forward-kinematics call)."""
         # Everything at once, every record_chunk_s: the recorder's code and buffers stay out
         # of the control loop's caches between chunks (measured in bench_trial_recording.py).
+        if self._chunk is None:
+            return
         t, values = self._chunk.take()
+        self._chunk_full = False
         if t.size:
             n = len(self._scalar_names)
             recorder.scalar_chunk(t, self._scalar_names, values[:, :n])

@@ -194,3 +194,27 @@ def test_cli_export_and_status(tmp_path, scripted_text):
     assert bad.exit_code == 2 and bad.output.strip() == "--format: 'xlsx' is not one of csv, parquet"
     missing = runner.invoke(app, ["status", str(tmp_path / "nope")])
     assert missing.exit_code == 1 and missing.output.strip() == f"{tmp_path / 'nope'}: no study here (no study.sqlite)"
+
+
+def test_cli_writer_process_gives_the_same_study(tmp_path, scripted_text):
+    """hrcstudy run --writer-process: the same tables, and the same recordings, as in-process writing."""
+    from typer.testing import CliRunner
+
+    from study.cli import app
+    from study.timeseries import read_trial
+
+    proto = tmp_path / "p.yaml"
+    proto.write_text(scripted_text)
+    runner = CliRunner()
+    for name, extra in (("inline", []), ("process", ["--writer-process"])):
+        result = runner.invoke(app, ["run", str(proto), "--out", str(tmp_path / name), "--quiet", *extra])
+        assert result.exit_code == 0, result.output
+    a, b = comparable(tmp_path / "inline"), comparable(tmp_path / "process")
+    for name in a:
+        pd.testing.assert_frame_equal(a[name], b[name], check_exact=True)
+    files = sorted(p.relative_to(tmp_path / "inline") for p in (tmp_path / "inline").rglob("*.mcap"))
+    assert len(files) == 64 and files == sorted(p.relative_to(tmp_path / "process") for p in (tmp_path / "process").rglob("*.mcap"))
+    for rel in files[::16]:
+        x, y = read_trial(tmp_path / "inline" / rel), read_trial(tmp_path / "process" / rel)
+        assert y.summary.complete and y.summary.status == "finished"
+        pd.testing.assert_frame_equal(x.scalars, y.scalars, check_exact=True)
