@@ -42,8 +42,7 @@ from __future__ import annotations
 
 import json
 import math
-import struct
-from collections.abc import Callable, Iterable, Mapping, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from importlib.metadata import version
 from pathlib import Path
 from types import TracebackType
@@ -85,8 +84,8 @@ from apparatus.ergonomics.skeleton import BONES, JOINTS
 from apparatus.interface import Params
 from study.blocks import SAMPLE_BLOCK_SCHEMA, SampleBlockWriter, sample_block_descriptor
 from study.preview import PREVIEW_SCHEMA, ScalarPreview, preview_schema
-from study.protobuf_wire import length_delimited, varint
-from study.timeseries import (
+from study.protobuf_wire import TRANSLATION_ROTATION, SceneTemplate, Stamper, length_delimited, varint
+from study.recording_layout import (
     END_METADATA,
     EVENT_TOPIC,
     FORMAT_VERSION,
@@ -182,78 +181,6 @@ class RecordingParams(Params):
             "schemas and decoded content)"
         ),
     )
-
-
-# -- protobuf templates --------------------------------------------------------------
-# Wire format in study.protobuf_wire. Fields may come in any order and a proto3 field
-# equal to its default may be written or left out; decoders give the same message either way. The templates below get their
-# constant sub-messages (colours, sizes, poses, frame ids, bone indices) from the SDK's own
-# encoder and only nest them and fill in the doubles that change per call.
-
-
-_XYZ_SLOTS = b"\x09" + bytes(8) + b"\x11" + bytes(8) + b"\x19" + bytes(8)
-"""Vector3 / Point3 x, y, z (fields 1, 2, 3, doubles) with zeroed values; values at +1, +10, +19."""
-_XYZ_OFFSETS = (1, 10, 19)
-_TRANSLATION_ROTATION = struct.Struct("<BBBdBdBdBBBdBdBdBd")
-"""FrameTransform fields 4 (translation: Vector3) and 5 (rotation: Quaternion x, y, z, w)."""
-
-
-class _Stamper:
-    """Encodes a log time [ns] as a length-delimited ``google.protobuf.Timestamp`` field.
-
-    The seconds' varint changes once a second, so it is cached.
-    """
-
-    __slots__ = ("_sec", "_sec_bytes")
-
-    def __init__(self) -> None:
-        self._sec = -1
-        self._sec_bytes = b""
-
-    def field(self, number: int, log_time: int) -> bytes:
-        sec, nsec = divmod(log_time, 1_000_000_000)
-        if sec != self._sec:
-            self._sec, self._sec_bytes = sec, b"\x08" + varint(sec)
-        body = self._sec_bytes + b"\x10" + varint(nsec) if nsec else self._sec_bytes
-        return varint(number << 3 | 2) + bytes((len(body),)) + body
-
-
-class _SceneTemplate:
-    """The ``foxglove.SceneUpdate`` of one skeleton with a given set of shown joints, as bytes
-    with the joint coordinates left to fill: spheres (field 9 of SceneEntity) and the bone
-    line list's points (field 5 of LinePrimitive).
-
-    The coordinates are written through two strided float64 views of the buffer (one row
-    per sphere or point, x y z 9 B apart: 8 B of double and the next field's tag), so
-    filling them is two array copies, not a Python loop over 102 numbers.
-    """
-
-    __slots__ = ("_buffer", "_spheres", "_points")
-
-    def __init__(self, entity: bytes, sphere_tail: bytes, line: bytes, n_shown: int) -> None:
-        # SpherePrimitive: pose (1) = Pose{position (1), orientation (2)}, then size and colour.
-        position = length_delimited(1, _XYZ_SLOTS)
-        pose_head = varint(1 << 3 | 2) + varint(len(position) + len(_ORIENTATION_FIELD))
-        sphere_body = pose_head + position + _ORIENTATION_FIELD + sphere_tail
-        sphere = length_delimited(9, sphere_body)
-        # Offset of the x value in a sphere: field header, pose header, position header, x tag.
-        sphere_x = len(sphere) - len(sphere_body) + len(pose_head) + len(position) - len(_XYZ_SLOTS) + _XYZ_OFFSETS[0]
-        point = length_delimited(5, _XYZ_SLOTS)
-        point_x = len(point) - len(_XYZ_SLOTS) + _XYZ_OFFSETS[0]
-        line_body = line + point * n_shown
-        line_field = length_delimited(11, line_body)
-        points_start = len(entity) + len(sphere) * n_shown + len(line_field) - len(line_body) + len(line)
-        self._buffer = np.frombuffer(entity + sphere * n_shown + line_field, dtype=np.uint8).copy()
-        step = _XYZ_OFFSETS[1] - _XYZ_OFFSETS[0]
-        self._spheres = np.ndarray((n_shown, 3), "<f8", self._buffer, len(entity) + sphere_x, (len(sphere), step))
-        self._points = np.ndarray((n_shown, 3), "<f8", self._buffer, points_start + point_x, (len(point), step))
-
-    def encode(self, timestamp_field: bytes, shown: np.ndarray) -> bytes:
-        """SceneUpdate bytes for ``shown`` (n_shown, 3) float64 joints [m]."""
-        self._spheres[...] = shown
-        self._points[...] = shown
-        entity = timestamp_field + self._buffer.tobytes()
-        return b"\x12" + varint(len(entity)) + entity
 
 
 _COMPRESSION = {"zstd": MCAPCompression.Zstd, "lz4": MCAPCompression.Lz4, "none": None}
@@ -450,12 +377,12 @@ class McapTrialRecorder:
         # Every channel opened for blocks and their previews (closed with the file).
         self._block_channels: list[foxglove.Channel] = []
         self._preview_period_s = None if self.params.preview_rate_hz is None else 1.0 / self.params.preview_rate_hz
-        self._stamper = _Stamper()
+        self._stamper = Stamper()
         # protobuf_encoding "template": the channels' BaseChannel.log, taking encoded bytes.
         self._raw_logs: dict[str, Callable[[bytes, int], None]] = {}
         self._scene_logs: dict[str, Callable[[bytes, int], None]] = {}
         self._transform_log: Callable[[bytes, int], None] | None = None
-        self._scene_templates: dict[str, dict[bytes, _SceneTemplate]] = {}
+        self._scene_templates: dict[str, dict[bytes, SceneTemplate]] = {}
         self._entity_bytes: dict[str, tuple[bytes, bytes, bytes]] = {}
         self._transform_frames: dict[tuple[str, str], bytes] = {}
         self._joint_size = Vector3(x=2 * self.params.joint_radius_m, y=2 * self.params.joint_radius_m, z=2 * self.params.joint_radius_m)
@@ -731,7 +658,7 @@ class McapTrialRecorder:
         self._entity_bytes[name] = (cloud_head, entity, sphere_tail)
         self._scene_templates[name] = {}
 
-    def _scene_template(self, name: str, ok: np.ndarray) -> _SceneTemplate:
+    def _scene_template(self, name: str, ok: np.ndarray) -> SceneTemplate:
         """The scene template of skeleton ``name`` showing the joints where ``ok`` (17,) is true."""
         _, entity, sphere_tail = self._entity_bytes[name]
         renumber = np.cumsum(ok) - 1
@@ -744,7 +671,7 @@ class McapTrialRecorder:
             color=self._colours[name],
             indices=indices,
         ).encode()
-        return _SceneTemplate(entity, sphere_tail, line, int(ok.sum()))
+        return SceneTemplate(entity, sphere_tail, _ORIENTATION_FIELD, line, int(ok.sum()))
 
     def _scene(self, name: str, stamp: Timestamp, arr: np.ndarray) -> SceneUpdate:
         colour = self._colours[name]
@@ -797,7 +724,7 @@ class McapTrialRecorder:
             self._transform_log(  # type: ignore[misc]
                 self._stamper.field(1, log_time)
                 + frames
-                + _TRANSLATION_ROTATION.pack(0x22, 27, 0x09, px, 0x11, py, 0x19, pz, 0x2A, 36, 0x09, qx, 0x11, qy, 0x19, qz, 0x21, qw),
+                + TRANSLATION_ROTATION.pack(0x22, 27, 0x09, px, 0x11, py, 0x19, pz, 0x2A, 36, 0x09, qx, 0x11, qy, 0x19, qz, 0x21, qw),
                 log_time,
             )
             return
@@ -846,7 +773,7 @@ class McapTrialRecorder:
                 self.transform(parent, child, ti, row[:3], row[3:])
             return
         frames = self._transform_frames.get((parent, child)) or self._transform_frame_ids(parent, child)
-        log, stamp, pack = self._transform_log, self._stamper.field, _TRANSLATION_ROTATION.pack
+        log, stamp, pack = self._transform_log, self._stamper.field, TRANSLATION_ROTATION.pack
         for log_time, (px, py, pz, qw, qx, qy, qz) in zip(log_times.tolist(), rows.tolist()):
             log(stamp(1, log_time) + frames + pack(0x22, 27, 0x09, px, 0x11, py, 0x19, pz, 0x2A, 36, 0x09, qx, 0x11, qy, 0x19, qz, 0x21, qw), log_time)  # type: ignore[misc]
 

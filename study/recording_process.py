@@ -37,7 +37,7 @@ from typing import Any
 
 import numpy as np
 
-from study.timeseries import RecordingError
+from study.recording_layout import RecordingError
 
 _ABORTED_BY_EOF = "aborted: the trial's process ended without closing the recording"
 
