@@ -78,8 +78,9 @@ def main() -> None:
         with_ = min(wall[kind])
         ratios = np.array(wall[kind]) / np.array(wall["without"])
         print(
-            f"{kind:7s}: {with_:.3f} s wall (fastest run): x{with_ / without:.3f} ({1e6 * (with_ - without) / ticks:.1f} us per tick, "
-            f"{samples / with_:.0f} samples/s); run ratios median x{np.median(ratios):.3f}, range x{ratios.min():.3f}-x{ratios.max():.3f}; "
+            f"{kind:7s}: {with_:.3f} s wall (fastest run): x{with_ / without:.3f} ({1e6 * (with_ - without) / ticks:.1f} us per tick; "
+            f"{messages / with_:.0f} messages/s holding {samples / with_:.0f} samples/s); run ratios median x{np.median(ratios):.3f}, "
+            f"range x{ratios.min():.3f}-x{ratios.max():.3f}; "
             f"trial process CPU x{min(cpu[kind]) / min(cpu['without']):.3f}; goal < x1.10"
         )
 
