@@ -35,15 +35,9 @@ from apparatus.ergonomics.skeleton import Joint
 from apparatus.errors import ApparatusError
 from apparatus.gola.board_ik import BoardIK, BoardIKResult
 from apparatus.gola.learner import run_gola
-from apparatus.gola.worker import (
-    BoardPose,
-    BoardSearchBounds,
-    WorkerTraits,
-    posture,
-    preferred_board_pose,
-    sample_traits,
-)
 from apparatus.gola.station_spec import GolaConditionSettings, GolaSimSpec
+from apparatus.gola.worker import posture, preferred_board_pose
+from apparatus.gola.worker_traits import BoardPose, BoardSearchBounds, WorkerTraits, sample_traits
 from apparatus.interface import LogRow, Measure, Outcome, Recorder, Subject, TrialSpec
 from apparatus.perception.camera import Camera
 from apparatus.perception.detector_noise import corrupt

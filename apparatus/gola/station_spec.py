@@ -14,7 +14,7 @@ from apparatus.ergonomics.cap import CapConfig
 from apparatus.gola.board_ik import BoardIKParams, BoardWorkspace
 from apparatus.gola.learner import GolaParams
 from apparatus.gola.sawyer import SawyerParams
-from apparatus.gola.worker import WorkerPopulationParams, WorkerTaskParams
+from apparatus.gola.worker_traits import WorkerPopulationParams, WorkerTaskParams
 from apparatus.interface import ApparatusSpec, ConditionSettings
 from apparatus.perception.camera import CameraParams
 from apparatus.perception.detector_noise import DetectorNoiseParams
