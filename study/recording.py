@@ -152,8 +152,8 @@ class RecordingParams(Params):
         "block",
         description=(
             "block: every sample of a set of scalar names (and of a wrench) in hrcstudy.SampleBlock "
-            "messages of up to block_rows rows on /blocks/..., plus a JSON preview at preview_rate_hz for "
-            "Foxglove's plots (format version 3); per_call: one hrcstudy.Scalars JSON message per "
+            "messages of up to block_rows rows on /blocks/..., plus a plot preview at preview_rate_hz for "
+            "Foxglove (format version 3); per_call: one hrcstudy.Scalars JSON message per "
             "scalars() call, on one channel per distinct set of names, and one JSON message per wrench() "
             "call (format version 2, ~25 us a call for 31 names); per_name: one hrcstudy.Scalar message "
             "per name on /scalars/<name> (format version 1, ~1.5 us more per name and call)"
@@ -169,7 +169,7 @@ class RecordingParams(Params):
         50.0,
         gt=0.0,
         description=(
-            "Highest rate of the JSON plot preview of each scalar set and wrench [Hz] (scalar_layout "
+            "Highest rate of the plot preview of each scalar set and wrench [Hz] (scalar_layout "
             "'block'); None: a preview message at every call. Blocks always hold every sample."
         ),
     )
@@ -230,6 +230,16 @@ _WRENCH_FINITE = b'{"t":%r,"frame_id":%b,"force":{"x":%.17g,"y":%.17g,"z":%.17g}
 """hrcstudy.Wrench message templates: numbers as JSON (null when not finite), or floats known finite."""
 
 
+def _json_message(finite: bytes, any_number: bytes, head: tuple, numbers: Sequence[float]) -> bytes:
+    """A JSON message from its two templates: ``finite`` (``%.17g`` slots) when every number
+    is finite, else ``any_number`` (``%b`` slots for :func:`_json_number`, null for NaN and
+    infinities); ``head`` fills the slots before the numbers (time, frame id)."""
+    # A finite sum means every value is finite (NaN and infinities propagate).
+    if math.isfinite(sum(numbers)):
+        return finite % (*head, *numbers)
+    return any_number % (*head, *map(_json_number, numbers))
+
+
 def _scalars_templates(names: Sequence[str]) -> tuple[bytes, bytes]:
     """``hrcstudy.Scalars`` JSON message templates for ``names``: ``%.17g`` slots for floats
     that are all finite (:data:`_FINITE`), ``%b`` slots for :func:`_json_number` output."""
@@ -240,7 +250,7 @@ def _scalars_templates(names: Sequence[str]) -> tuple[bytes, bytes]:
 
 
 class _Blocked:
-    """One set of columns written in sample blocks, with its JSON preview (scalar_layout "block").
+    """One set of columns written in sample blocks, with its plot preview (scalar_layout "block").
 
     ``preview(t, numbers)`` returns the preview message of one sample.
     """
@@ -465,11 +475,7 @@ class McapTrialRecorder:
                 numbers = tuple(map(float, values.values()))
             except (TypeError, ValueError) as err:
                 raise RecordingError(f"recording {self.path}: scalars {list(names)} at t={t!r} s: {err}") from None
-            # A finite sum means every value is finite (NaN and infinities propagate).
-            if math.isfinite(sum(numbers)):
-                log(finite_template % (float(t), *numbers), log_time)
-            else:
-                log(any_template % (float(t), *map(_json_number, numbers)), log_time)
+            log(_json_message(finite_template, any_template, (float(t),), numbers), log_time)
             return
         self._scalars_per_name(t, log_time, values)
 
@@ -537,10 +543,7 @@ class McapTrialRecorder:
             preview_log = channel.base.log
 
             def json_preview(t: float, values: Sequence[float]) -> bytes:
-                # A finite sum means every value is finite (NaN and infinities propagate).
-                if math.isfinite(sum(values)):
-                    return finite % (float(t), *values)
-                return numbers % (float(t), *map(_json_number, values))
+                return _json_message(finite, numbers, (float(t),), values)
 
             preview = json_preview
         blocked = self._blocked_sets[names] = _Blocked(block, preview, preview_log, self._preview_period_s, f"scalars {list(names)[:4]}...")
@@ -796,12 +799,7 @@ class McapTrialRecorder:
             entry = self._wrench_channels[name] = (channel, json.dumps(name).encode())
             self._wrench_logs[name] = channel.base.log
         numbers = (*f.tolist(), *tq.tolist())
-        # A finite sum means every value is finite (NaN and infinities propagate).
-        if math.isfinite(sum(numbers)):
-            message = _WRENCH_FINITE % (float(t), entry[1], *numbers)
-        else:
-            message = _WRENCH_ANY % (float(t), entry[1], *map(_json_number, numbers))
-        self._wrench_logs[name](message, log_time)
+        self._wrench_logs[name](_json_message(_WRENCH_FINITE, _WRENCH_ANY, (float(t), entry[1]), numbers), log_time)
 
     def wrench_chunk(self, name: str, t: np.ndarray, force: np.ndarray, torque: np.ndarray) -> None:
         """Record many samples of wrench ``name`` at once: ``t`` (n,) [s], ``force`` (n, 3)
@@ -826,9 +824,7 @@ class McapTrialRecorder:
         log = self._block_channel(wrench_block_topic(name), "wrench_block", name, WRENCH_COLUMNS, units)
 
         def preview(t: float, numbers: Sequence[float]) -> bytes:
-            if math.isfinite(sum(numbers)):
-                return _WRENCH_FINITE % (float(t), frame, *numbers)
-            return _WRENCH_ANY % (float(t), frame, *map(_json_number, numbers))
+            return _json_message(_WRENCH_FINITE, _WRENCH_ANY, (float(t), frame), numbers)
 
         blocked = self._blocked_wrenches[name] = _Blocked(
             SampleBlockWriter(WRENCH_COLUMNS, self.params.block_rows, log), preview, channel.base.log, self._preview_period_s, f"wrench '{name}'"

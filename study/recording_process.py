@@ -24,6 +24,7 @@ study, whose exit closes the recording properly.
 
 from __future__ import annotations
 
+import contextlib
 import os
 import signal
 import socket
@@ -160,10 +161,10 @@ class RecordingProcess:
         if self._conn.closed:
             return
         if self._process.poll() is None:
-            try:
+            # An error here is the child's death or an error of a recording whose owner was
+            # already told at its close; either way the wait (or kill) below ends the process.
+            with contextlib.suppress(RecordingError):
                 self.request(("exit",), "bye")
-            except RecordingError:
-                pass
         self._conn.close()
         try:
             self._process.wait(timeout=10)
@@ -196,10 +197,13 @@ class RemoteRecorder:
         self._next_send_t = send_every_s
         self._closed = False
 
-    def _add(self, t: float, name: str, args: tuple) -> None:
+    def _hold(self, name: str, args: tuple) -> None:
         if self._closed:
             raise RecordingError(f"recording {self.path} is closed")
         self._calls.append((name, args))
+
+    def _add(self, t: float, name: str, args: tuple) -> None:
+        self._hold(name, args)
         if t > self._latest_t:
             self._latest_t = t
         if self._latest_t >= self._next_send_t or len(self._calls) >= 1024:
@@ -208,9 +212,7 @@ class RemoteRecorder:
 
     def _add_chunk(self, name: str, t: np.ndarray, args: tuple) -> None:
         """A chunk is sent at once, with the calls before it."""
-        if self._closed:
-            raise RecordingError(f"recording {self.path} is closed")
-        self._calls.append((name, args))
+        self._hold(name, args)
         if t.size and np.isfinite(t[-1]) and t[-1] > self._latest_t:
             self._latest_t = float(t[-1])
             self._next_send_t = self._latest_t + self.send_every_s

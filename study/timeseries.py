@@ -289,15 +289,16 @@ class _Block(NamedTuple):
     values: np.ndarray  # (n, len(columns)) float64
 
 
-def _blocks(scan: _Scan, kind: ChannelKind, keep: Callable[[Channel], bool] | None = None) -> list[_Block]:
-    """The kept ``hrcstudy.SampleBlock`` messages of channels of ``kind``, in file order."""
+def _blocks(scan: _Scan, kinds: Iterable[ChannelKind], keep: Callable[[Channel], bool] | None = None) -> list[_Block]:
+    """The kept ``hrcstudy.SampleBlock`` messages of channels of ``kinds``, in file order."""
+    wanted_kinds = set(kinds)
     factory = DecoderFactory()
     decoders: dict[int, Callable[[bytes], Any] | None] = {}
     out: list[_Block] = []
     for cid, _, data in scan.kept:
         if cid not in decoders:
             channel = scan.channels[cid]
-            wanted = _kind(channel) == kind and (keep is None or keep(channel))
+            wanted = _kind(channel) in wanted_kinds and (keep is None or keep(channel))
             decoders[cid] = _decoder(factory, channel, scan.schemas.get(channel.schema_id), scan.path) if wanted else None
         decode = decoders[cid]
         if decode is not None:
@@ -313,17 +314,16 @@ def _blocks(scan: _Scan, kind: ChannelKind, keep: Callable[[Channel], bool] | No
 def _summary(scan: _Scan) -> RecordingSummary:
     start = scan.start_time_ns
     # Sample blocks: count rows and take the time range from them, not from the messages.
-    samples: dict[int, list[int]] = {}
-    for kind in _BLOCK_KINDS:
-        for block in _blocks(scan, kind):
-            if block.log_times.size:
-                entry = samples.setdefault(block.channel.id, [0, block.log_times.min(), block.log_times.max()])
-                entry[0] += block.log_times.size
-                entry[1] = min(entry[1], int(block.log_times.min()))
-                entry[2] = max(entry[2], int(block.log_times.max()))
+    samples: dict[int, int] = {}
     first_ns, last_ns = dict(scan.first_ns), dict(scan.last_ns)
-    for cid, (_, first, last) in samples.items():
-        first_ns[cid], last_ns[cid] = int(first), int(last)
+    for block in _blocks(scan, _BLOCK_KINDS):
+        if block.log_times.size:
+            cid = block.channel.id
+            first, last = int(block.log_times.min()), int(block.log_times.max())
+            if cid in samples:
+                first, last = min(first, first_ns[cid]), max(last, last_ns[cid])
+            samples[cid] = samples.get(cid, 0) + block.log_times.size
+            first_ns[cid], last_ns[cid] = first, last
     infos = []
     for cid, channel in scan.channels.items():
         schema = scan.schemas.get(channel.schema_id)
@@ -338,7 +338,7 @@ def _summary(scan: _Scan) -> RecordingSummary:
                 message_count=count,
                 t_start=_seconds(first_ns[cid], start) if count else float("nan"),
                 t_end=_seconds(last_ns[cid], start) if count else float("nan"),
-                sample_count=samples.get(cid, [0])[0] if _kind(channel) in _BLOCK_KINDS else count,
+                sample_count=samples.get(cid, 0) if _kind(channel) in _BLOCK_KINDS else count,
             )
         )
     total = sum(scan.counts.values())
@@ -506,7 +506,7 @@ def _scalars(scan: _Scan, names: set[str] | None, wide: bool) -> pd.DataFrame:
     value_parts = [np.array([np.nan if v is None else v for v in value], dtype=float)]
     name_parts = [np.array(channel, dtype=object)]
     set_parts = [np.zeros(len(times), dtype=np.int64)]
-    for block in _blocks(scan, "scalar_block", lambda c: c.id in per_block):
+    for block in _blocks(scan, ["scalar_block"], lambda c: c.id in per_block):
         take = np.array([names is None or name in names for name in block.columns])
         columns = np.array(block.columns, dtype=object)[take]
         n = block.log_times.size
@@ -572,7 +572,7 @@ def _wrenches(scan: _Scan, name: str | None) -> pd.DataFrame:
         rows.append((d.t, d.channel.metadata.get(NAME_KEY, ""), f["x"], f["y"], f["z"], tq["x"], tq["y"], tq["z"]))
     data: dict[str, Any] = {c: [r[i] for r in rows] for i, c in enumerate(_WRENCH_COLUMNS)}
     start = scan.start_time_ns
-    for block in _blocks(scan, "wrench_block", lambda c: names is None or c.metadata.get(NAME_KEY, "") in names):
+    for block in _blocks(scan, ["wrench_block"], lambda c: names is None or c.metadata.get(NAME_KEY, "") in names):
         if block.columns != list(WRENCH_COLUMNS):
             raise RecordingError(f"{scan.path}: wrench block on {block.channel.topic} has columns {block.columns}, expected {list(WRENCH_COLUMNS)}")
         data["t"].extend(((block.log_times - start) / 1e9).tolist())

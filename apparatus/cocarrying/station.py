@@ -630,9 +630,10 @@ class CoCarryingTrial:
         model = self.model
         self._joint_names = [f"q_{model.joint(i).name}" for i in range(model.njnt)] if spec.record_joints else []
         self._scalar_names = RECORDED_SCALARS + tuple(self._joint_names)
-        wrench = ("wrist_fx", "wrist_fy", "wrist_fz", "wrist_tx", "wrist_ty", "wrist_tz")
         chunk_rows = max(1, int(round(spec.record_chunk_s / self.dt)))
-        self._row_columns = self._scalar_names + wrench
+        # The scalars, then the wrist torque (the wrist force is the f_inter scalars).
+        self._row_columns = self._scalar_names + ("wrist_tx", "wrist_ty", "wrist_tz")
+        self._f_inter_column = RECORDED_SCALARS.index("f_inter_x")
         self._chunk_rows = chunk_rows
         # The per-tick rows: None until start_recording() (a trial that records nothing builds none).
         self._chunk: ChunkBuffer | None = None
@@ -718,12 +719,11 @@ class CoCarryingTrial:
         if chunk is not None:
             # The tick's row, built here from the tick's own floats: a separate method
             # reading them back from attributes cost 2 to 3 times as much in the 500 Hz loop
-            # (benchmarks/bench_trial_recording.py). RECORDED_SCALARS, the joints, the wrench.
+            # (benchmarks/bench_trial_recording.py). RECORDED_SCALARS, the joints, the torque.
             ex, _, ez = posture.e_world
-            fi = f_inter.tolist()
             self._chunk_full = chunk.append(t, (
                 *posture.q_deg, *posture.gamma, posture.gamma_max, math.hypot(ex, ez), ex, ez,
-                *fe, *fi, px, py, pz, *p_hat_floats, *(q_floats if self._joint_names else ()), *fi, *torque.tolist(),
+                *fe, *f_inter.tolist(), px, py, pz, *p_hat_floats, *(q_floats if self._joint_names else ()), *torque.tolist(),
             ))
             events = self._events
             # Whether record() has anything to do this tick (most ticks: no; the row is kept).
@@ -787,8 +787,8 @@ class CoCarryingTrial:
         self._chunk_full = False
 
     def finish_recording(self, recorder: Recorder) -> None:
-        """Hand what :meth:`record` holds to ``recorder``: the buffered per-tick rows and the
-        partner skeletons (computed here, in one batched forward-kinematics call)."""
+        """Hand what :meth:`record` holds to ``recorder``: the buffered per-tick rows, the
+        transforms and the partner skeletons (computed here, in one batched forward-kinematics call)."""
         # Everything at once, every record_chunk_s: the recorder's code and buffers stay out
         # of the control loop's caches between chunks (measured in bench_trial_recording.py).
         if self._chunk is None:
@@ -796,9 +796,9 @@ class CoCarryingTrial:
         t, values = self._chunk.take()
         self._chunk_full = False
         if t.size:
-            n = len(self._scalar_names)
+            n, f = len(self._scalar_names), self._f_inter_column
             recorder.scalar_chunk(t, self._scalar_names, values[:, :n])
-            recorder.wrench_chunk("wrist_ft", t, values[:, n : n + 3], values[:, n + 3 :])
+            recorder.wrench_chunk("wrist_ft", t, values[:, f : f + 3], values[:, n:])
         times, frames = self._frames.take()
         if times.size:
             n, zero = times.size, np.zeros(times.size)
