@@ -2,9 +2,10 @@
 
 1. One control tick (``CoCarryingTrial.tick``: MuJoCo step1, F/T read, partner posture
    (IK, gamma, e), F_ergo, admittance, whole-body QPs, partner update and hand force,
-   MuJoCo step2, DMP step) over full EIB-C trials: median and p99 on one pinned core,
-   real-time factor at 500 Hz, and the ratio to a bare ``mj_step`` of the same model timed
-   in the same run. The per-tick measure bookkeeping (``accumulate``) is timed separately.
+   MuJoCo step2, DMP step, the tick's row for the measures) over full EIB-C trials: median
+   and p99 on one pinned core, real-time factor at 500 Hz, and the ratio to a bare ``mj_step``
+   of the same model timed in the same run. The measures are added from the rows every
+   0.5 s (``CoCarryingTrial.flush``, on the ticks that fill a chunk; in the mean and p99).
 2. The full study as seed 001 ran it: six virtual subjects (height 1.70 +- 0.18 m, arm
    0.54 +- 0.09 m, truncated normals) x NA, EIB, EIB-C, one 22.5 s trial each, with the
    station constructed directly (no study package, nothing recorded): wall time, and the
@@ -57,7 +58,6 @@ def time_ticks(station: CoCarryingStation, trials: int) -> dict[str, float]:
     timing = CourseTiming.draw(station.spec.course, None)
     n = station.n_ticks
     ticks = np.empty(trials * n, dtype=np.int64)
-    books = np.empty(trials * n, dtype=np.int64)
     clock = time.perf_counter_ns
     i = 0
     for _ in range(trials):
@@ -65,10 +65,7 @@ def time_ticks(station: CoCarryingStation, trials: int) -> dict[str, float]:
         for _ in range(n):
             t0 = clock()
             trial.tick()
-            t1 = clock()
-            trial.accumulate()
-            t2 = clock()
-            ticks[i], books[i] = t1 - t0, t2 - t1
+            ticks[i] = clock() - t0
             i += 1
     model = station.robot.model
     data = station.robot.new_data(station.q_start)
@@ -81,7 +78,6 @@ def time_ticks(station: CoCarryingStation, trials: int) -> dict[str, float]:
     bare_median, bare_p99, _ = _us(bare)
     return {
         "tick_median_us": median, "tick_p99_us": p99, "tick_mean_us": mean,
-        "accumulate_median_us": _us(books)[0],
         "real_time_factor": station.dt * 1e6 / median,
         "real_time_factor_mean": station.dt * 1e6 / mean,
         "mj_step_median_us": bare_median, "mj_step_p99_us": bare_p99,
@@ -174,7 +170,6 @@ def main() -> None:
     print(f"\ncontrol tick over {args.trials} EIB-C trials ({args.trials * station.n_ticks} ticks at 500 Hz):")
     print(f"  median {ticks['tick_median_us']:.1f} us   p99 {ticks['tick_p99_us']:.1f} us   mean {ticks['tick_mean_us']:.1f} us"
           f"   (goal: median <= 100 us)")
-    print(f"  measure bookkeeping per tick (accumulate): median {ticks['accumulate_median_us']:.1f} us")
     print(f"  real-time factor {ticks['real_time_factor']:.1f}x at the median ({ticks['real_time_factor_mean']:.1f}x at the mean)"
           f"   (goal >= 20x)")
     print(f"  bare mj_step median {ticks['mj_step_median_us']:.1f} us, p99 {ticks['mj_step_p99_us']:.1f} us; "

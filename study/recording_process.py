@@ -6,8 +6,9 @@ overhead at full rate). As ``rosbag record`` runs beside the ROS nodes it record
 :class:`RecordingProcess` runs the :class:`study.recording.McapTrialRecorder` in a child
 process on another core; the trial gets a :class:`RemoteRecorder`, which implements
 :class:`apparatus.interface.Recorder` by copying each call's arguments into a batch and
-sending the batch over a pipe: chunk calls (``scalar_chunk`` ...) at once, other calls
-every :attr:`RemoteRecorder.send_every_s` of trial time. The file is the same one the
+sending the batch over a pipe every :attr:`RemoteRecorder.send_every_s` of trial time: a
+call whose time (a chunk's: its last sample's) passes the next send time first sends the
+calls held before it, so the chunks a station hands over together go in one message. The file is the same one the
 recorder would write in the trial's process (the contract test suite checks it).
 
 Errors: the child checks every call as the recorder does, but after the call returned.
@@ -16,8 +17,8 @@ The first error is raised as :class:`RecordingError` at the next send (within
 are not written.
 
 Crash safety: if the trial's process dies (SIGKILL), the child sees the pipe close and
-closes the file with status "aborted: ..." (everything sent is kept, the last
-``send_every_s`` may be lost); if both die, the file reads as a killed writer's does
+closes the file with status "aborted: ..." (everything sent is kept; the calls held, up
+to ``send_every_s`` of trial time or a station's last chunk, are lost); if both die, the file reads as a killed writer's does
 (:mod:`study.timeseries`). The child ignores SIGINT, so Ctrl-C in a terminal stops the
 study, whose exit closes the recording properly.
 """
@@ -119,7 +120,7 @@ class RecordingProcess:
 
         Args:
             params: a :class:`study.recording.RecordingParams`, or None for the defaults.
-            send_every_s: trial time between sends of the calls other than chunks [s].
+            send_every_s: trial time between sends [s] (a station's chunks: one send per chunk).
 
         Raises:
             RecordingError: the file exists or cannot be created, metadata lacks a key, or
@@ -197,26 +198,21 @@ class RemoteRecorder:
         self._next_send_t = send_every_s
         self._closed = False
 
-    def _hold(self, name: str, args: tuple) -> None:
+    def _add(self, t: float, name: str, args: tuple) -> None:
+        """Hold a call of trial time ``t`` [s]; a call past the next send time first sends the calls held."""
         if self._closed:
             raise RecordingError(f"recording {self.path} is closed")
-        self._calls.append((name, args))
-
-    def _add(self, t: float, name: str, args: tuple) -> None:
-        self._hold(name, args)
         if t > self._latest_t:
             self._latest_t = t
         if self._latest_t >= self._next_send_t or len(self._calls) >= 1024:
             self._next_send_t = self._latest_t + self.send_every_s
             self._send()
+        self._calls.append((name, args))
 
     def _add_chunk(self, name: str, t: np.ndarray, args: tuple) -> None:
-        """A chunk is sent at once, with the calls before it."""
-        self._hold(name, args)
-        if t.size and np.isfinite(t[-1]) and t[-1] > self._latest_t:
-            self._latest_t = float(t[-1])
-            self._next_send_t = self._latest_t + self.send_every_s
-        self._send()
+        """A chunk's time is its last sample's: the chunks a station hands over together
+        (``t[-1]`` one chunk later) go in one batch, sent when the next chunk arrives."""
+        self._add(float(t[-1]) if t.size and np.isfinite(t[-1]) else -np.inf, name, args)
 
     def _send(self) -> None:
         calls, self._calls = self._calls, []

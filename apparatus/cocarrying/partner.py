@@ -770,39 +770,48 @@ class VirtualPartner:
 
         Built with :func:`apparatus.body.kinematics.body_points`: facing -x (yaw 180 deg),
         both arms at (q2, q3) (two hands on the handle), knees bent for the squat, lifted by
-        the brick. :meth:`skeleton_pose` and :func:`skeletons` give the same in batches.
+        the brick. :meth:`skeleton_state` and :func:`skeletons` give the same in batches.
         """
-        pose, pelvis_z = self.skeleton_pose()
-        return skeletons(self.body, pose[None], np.array([pelvis_z]))[0]
+        return skeletons(self.body, np.array([self.skeleton_state()]))[0]
 
-    def skeleton_pose(self) -> tuple[np.ndarray, float]:
-        """The pose array (N_POSE,) (angles in degrees) of :meth:`skeleton` and the pelvis height [m]."""
-        q1, q2, q3 = (math.degrees(v) for v in self.q)
-        pose = np.zeros(N_POSE)
-        pose[INDEX["pelvis_x"]] = self.pelvis[0]
-        pose[INDEX["pelvis_y"]] = self.pelvis[1]
-        pose[INDEX["pelvis_yaw"]] = 180.0
-        pose[INDEX["trunk_flexion"]] = q1
-        for side in ("right", "left"):
-            pose[INDEX[f"{side}_shoulder_flexion"]] = q2
-            pose[INDEX[f"{side}_elbow_flexion"]] = q3
-        drop = max(0.0, self.reach_squat_m - self.squat_m)
-        legs = self.body.thigh + self.body.shank
-        bend = math.degrees(math.acos(max(-1.0, 1.0 - drop / legs))) if drop > 0 else 0.0
-        for side in ("right", "left"):
-            pose[INDEX[f"{side}_hip_flexion"]] = bend
-            pose[INDEX[f"{side}_knee_flexion"]] = 2.0 * bend
-        return pose, float(self.pelvis[2])
+    def skeleton_state(self) -> tuple[float, float, float, float, float, float, float]:
+        """What :meth:`skeleton` is drawn from, as plain floats (:data:`SKELETON_STATE`): the
+        joint angles q1, q2, q3 [rad], the pelvis x, y, z [m] and the squat left by the reach [m]."""
+        q1, q2, q3 = self.q
+        x, y, z = self.pelvis
+        return q1, q2, q3, x, y, z, self.reach_squat_m - self.squat_m
 
 
-def skeletons(body: BodyDimensions, poses: np.ndarray, pelvis_z: np.ndarray) -> np.ndarray:
-    """Skeletons (n, 17, 3) [m] of ``poses`` (n, N_POSE) from :meth:`VirtualPartner.skeleton_pose`
-    with their pelvis heights (n,) [m] (brick and rise on the toes).
+SKELETON_STATE: tuple[str, ...] = ("q1", "q2", "q3", "pelvis_x", "pelvis_y", "pelvis_z", "reach_drop")
+"""The columns of :meth:`VirtualPartner.skeleton_state` (a control loop keeps them per tick
+and draws the skeletons it records in one batch with :func:`skeletons`)."""
+
+
+def skeletons(body: BodyDimensions, states: np.ndarray) -> np.ndarray:
+    """Skeletons (n, 17, 3) [m] of the partner states (n, 7) of :meth:`VirtualPartner.skeleton_state`.
 
     One batched forward-kinematics call: 15 poses cost about as much as 1.5 single ones.
     """
+    states = np.asarray(states, dtype=float)
+    if states.ndim != 2 or states.shape[1] != len(SKELETON_STATE):
+        raise ValueError(f"skeletons: expected partner states (n, {len(SKELETON_STATE)}) {SKELETON_STATE}, got {states.shape}")
+    poses = np.zeros((len(states), N_POSE))
+    angles = np.degrees(states[:, :3])
+    poses[:, INDEX["pelvis_x"]] = states[:, 3]
+    poses[:, INDEX["pelvis_y"]] = states[:, 4]
+    poses[:, INDEX["pelvis_yaw"]] = 180.0
+    poses[:, INDEX["trunk_flexion"]] = angles[:, 0]
+    # Legs bend so that the hip drops by the reach's squat (none when the partner squats for F_ergo).
+    drop = np.maximum(states[:, 6], 0.0)
+    bend = np.degrees(np.arccos(np.maximum(1.0 - drop / (body.thigh + body.shank), -1.0)))
+    for side in ("right", "left"):
+        poses[:, INDEX[f"{side}_shoulder_flexion"]] = angles[:, 1]
+        poses[:, INDEX[f"{side}_elbow_flexion"]] = angles[:, 2]
+        poses[:, INDEX[f"{side}_hip_flexion"]] = bend
+        poses[:, INDEX[f"{side}_knee_flexion"]] = 2.0 * bend
     joints = body_points(body, poses).joints
-    joints[..., 2] += (np.asarray(pelvis_z) - joints[:, 0, 2])[:, None]
+    # The pelvis at the partner's height (brick, squat and rise on the toes included).
+    joints[..., 2] += (states[:, 5] - joints[:, 0, 2])[:, None]
     return joints
 
 
@@ -819,6 +828,7 @@ __all__ = [
     "PartnerParams",
     "PartnerPosture",
     "PartnerTraits",
+    "SKELETON_STATE",
     "VirtualPartner",
     "footprint_overlap",
     "partner_body",

@@ -69,6 +69,7 @@ from apparatus.cocarrying.partner import (
     CourseParams,
     CourseTiming,
     PartnerParams,
+    SKELETON_STATE,
     PartnerTraits,
     VirtualPartner,
     footprint_overlap,
@@ -200,8 +201,8 @@ class CoCarryingSimSpec(ApparatusSpec):
         gt=0,
         le=10,
         description=(
-            "trial time buffered before the per-tick samples (scalars, wrist wrench) and the partner "
-            "skeletons are handed to the recorder at once [s]; a SIGKILL loses at most this much more"
+            "trial time of the per-tick rows kept before they are added to the measures and handed to "
+            "the recorder at once (scalars, wrist wrench, transforms, skeletons) [s]; a SIGKILL loses at most this much more"
         ),
     )
     record_joints: bool = Field(True, description="record the nine joint positions at the control rate")
@@ -535,10 +536,12 @@ class CoCarryingStation:
         return out, rate
 
     def start_trial(
-        self, subject: Subject, traits: PartnerTraits, settings: CoCarryingConditionSettings, timing: CourseTiming
+        self, subject: Subject, traits: PartnerTraits, settings: CoCarryingConditionSettings, timing: CourseTiming,
+        recorder: Recorder | None = None,
     ) -> CoCarryingTrial:
-        """A trial at time 0, ready for :meth:`CoCarryingTrial.tick` (the DMP is reset)."""
-        return CoCarryingTrial(self, subject, traits, settings, timing)
+        """A trial at time 0, ready for :meth:`CoCarryingTrial.tick` (the DMP is reset), recording
+        to ``recorder`` (None: nothing is recorded)."""
+        return CoCarryingTrial(self, subject, traits, settings, timing, recorder)
 
     def simulate(
         self,
@@ -549,23 +552,22 @@ class CoCarryingStation:
         recorder: Recorder,
     ) -> Outcome:
         """One trial for this partner and course timing (``run_trial`` without the bookkeeping)."""
-        trial = self.start_trial(subject, traits, settings, timing)
-        record = type(recorder) is not NullRecorder  # nothing to write: skip building the samples
-        if record:
-            trial.start_recording()
+        trial = self.start_trial(subject, traits, settings, timing, recorder)
         # One BLAS thread: the loop's matrices are 9 x 9 to 15 x 9, too small to gain from
         # threads, and a BLAS worker spinning on the second core competes with the
         # recording's writer process for it (benchmarks/bench_trial_recording.py).
         with threadpool_limits(limits=1, user_api="blas"):
             for _ in range(self.n_ticks):
                 trial.tick()
-                trial.accumulate()
-                if record and trial.record_due:
-                    trial.record(recorder)
-            if record:
-                trial.finish_recording(recorder)
-        return trial.outcome()
+            return trial.outcome()
 
+
+FRAME_COLUMNS: tuple[str, ...] = ("base_x", "base_y", "base_yaw", "ee_x", "ee_y", "ee_z", "ee_qw", "ee_qx", "ee_qy", "ee_qz")
+"""The base pose (x, y [m], yaw [rad]) and the end effector's position [m] and w-x-y-z
+quaternion each tick keeps, for the transforms recorded at ``transform_rate_hz``."""
+
+MEASURE_COLUMNS: tuple[str, ...] = ("hand_x", "hand_y", "hand_z", "reach_error")
+"""What each tick keeps for the measures only: the partner's hand force [N] and reach error [m]."""
 
 RECORDED_SCALARS: tuple[str, ...] = (
     "q1_h", "q2_h", "q3_h", "gamma_1", "gamma_2", "gamma_3", "gamma_max", "e_norm", "e_x", "e_z",
@@ -585,10 +587,13 @@ class CoCarryingTrial:
     ``torque`` [N m] (3,), ``p`` and ``p_hat`` [m] (3,), ``position``/``quat`` (end
     effector), ``q`` (9,), ``qdot_command`` (9,) (the whole-body QP's joint velocities), ``hand``
     (the partner's hand force applied for the next step).
+
+    Each tick also keeps a row of its samples; every ``record_chunk_s`` :meth:`flush` adds
+    the rows to the measures and hands them to ``recorder``; :meth:`outcome` flushes the rest.
     """
 
     def __init__(self, station: CoCarryingStation, subject: Subject, traits: PartnerTraits,
-                 settings: CoCarryingConditionSettings, timing: CourseTiming) -> None:
+                 settings: CoCarryingConditionSettings, timing: CourseTiming, recorder: Recorder | None = None) -> None:
         spec = station.spec
         self.station = station
         self.spec = spec
@@ -630,19 +635,18 @@ class CoCarryingTrial:
         model = self.model
         self._joint_names = [f"q_{model.joint(i).name}" for i in range(model.njnt)] if spec.record_joints else []
         self._scalar_names = RECORDED_SCALARS + tuple(self._joint_names)
-        chunk_rows = max(1, int(round(spec.record_chunk_s / self.dt)))
-        # The scalars, then the wrist torque (the wrist force is the f_inter scalars).
-        self._row_columns = self._scalar_names + ("wrist_tx", "wrist_ty", "wrist_tz")
-        self._f_inter_column = RECORDED_SCALARS.index("f_inter_x")
-        self._chunk_rows = chunk_rows
-        # The per-tick rows: None until start_recording() (a trial that records nothing builds none).
-        self._chunk: ChunkBuffer | None = None
-        self._chunk_full = False
-        self.record_due = False
-        # base x, y, yaw; end effector position and w-x-y-z quaternion; partner pelvis; at the transform rate.
-        self._frames = ChunkBuffer(("x", "y", "yaw", "ee_x", "ee_y", "ee_z", "qw", "qx", "qy", "qz", "px", "py", "pz"),
-                                   chunk_rows // self._transform_every + 2)
-        self._pending_skeletons: list[tuple[float, np.ndarray, float]] = []
+        self.recorder = recorder if recorder is not None else NullRecorder()
+        self._recording = type(self.recorder) is not NullRecorder  # nothing to write: no recorder calls
+        # Each tick keeps one row, and both the trial's measures and its recording are taken
+        # from the rows a chunk at a time (flush()): the scalars, the wrist torque (the wrist
+        # force is the f_inter scalars), what the transforms and skeletons are drawn from at
+        # their lower rates, and what only the measures need. One struct pack a tick cost the
+        # 500 Hz loop less than the per-tick measure sums did, and calls at the transform and
+        # skeleton rates cost ~3 us a tick more (benchmarks/bench_trial_recording.py).
+        self._row_columns = self._scalar_names + ("wrist_tx", "wrist_ty", "wrist_tz") + FRAME_COLUMNS + SKELETON_STATE + MEASURE_COLUMNS
+        self._column = {name: i for i, name in enumerate(self._row_columns)}
+        self._chunk = ChunkBuffer(self._row_columns, max(1, int(round(spec.record_chunk_s / self.dt))))
+        self._chunk_first_tick = 0
         self._sums = dict.fromkeys(("gamma_max", "g1", "g2", "g3", "e", "f_ergo", "f_inter", "discomfort", "exertion"), 0.0)
         self._peaks = dict.fromkeys(("gamma_max", "f_inter", "tracking", "reach", "intrusion"), 0.0)
         self._samples = 0
@@ -709,113 +713,114 @@ class CoCarryingTrial:
         q0, q1, q2 = q_floats[:3]
         if f_ergo is self._zero3:
             fe = (0.0, 0.0, 0.0)
-        self.hand = partner.update(handle, (q0, q1, q2), fe)
-        robot.apply_handle_wrench(data, np.array(self.hand))
+        self.hand = hand = partner.update(handle, (q0, q1, q2), fe)
+        robot.apply_handle_wrench(data, np.array(hand))
         mujoco.mj_step2(model, data)
         dmp.step(self.dt)
         self.posture, self.f_ergo, self.f_inter, self.torque = posture, f_ergo, f_inter, torque
         self.p, self.p_hat, self.position, self.quat, self.q = p, p_hat, position, quat, q
-        chunk = self._chunk
-        if chunk is not None:
-            # The tick's row, built here from the tick's own floats: a separate method
-            # reading them back from attributes cost 2 to 3 times as much in the 500 Hz loop
-            # (benchmarks/bench_trial_recording.py). RECORDED_SCALARS, the joints, the torque.
-            ex, _, ez = posture.e_world
-            self._chunk_full = chunk.append(t, (
-                *posture.q_deg, *posture.gamma, posture.gamma_max, math.hypot(ex, ez), ex, ez,
-                *fe, *f_inter.tolist(), px, py, pz, *p_hat_floats, *(q_floats if self._joint_names else ()), *torque.tolist(),
-            ))
-            events = self._events
-            # Whether record() has anything to do this tick (most ticks: no; the row is kept).
-            self.record_due = (self._chunk_full or k % self._transform_every == 0 or k % self._skeleton_every == 0
-                               or bool(events and events[0][0] <= t))
-        self.k = k + 1
-
-    def accumulate(self) -> None:
-        """Add this tick to the trial's measures."""
-        posture, sums, peaks = self.posture, self._sums, self._peaks
-        g1, g2, g3 = posture.gamma
+        # The tick's row (see __init__), built here from the tick's own floats: a separate
+        # method reading them back from attributes cost 2 to 3 times as much in the 500 Hz
+        # loop (benchmarks/bench_trial_recording.py).
         ex, _, ez = posture.e_world
-        gamma_max = posture.gamma_max
-        fi, fe = self.f_inter, self.f_ergo
-        f_inter = math.sqrt(fi[0] * fi[0] + fi[1] * fi[1] + fi[2] * fi[2])
-        hx, hy, hz = self.hand
-        d = self.p_hat - self.position
-        sums["gamma_max"] += gamma_max
-        sums["g1"] += g1
-        sums["g2"] += g2
-        sums["g3"] += g3
-        sums["e"] += math.hypot(ex, ez)
-        sums["f_ergo"] += math.sqrt(fe[0] * fe[0] + fe[1] * fe[1] + fe[2] * fe[2])
-        sums["f_inter"] += f_inter
-        sums["discomfort"] += min(1.0, gamma_max)
-        sums["exertion"] += min(1.0, math.sqrt(hx * hx + hy * hy + hz * hz) / max(self.traits.pull_strength_n, 1e-9))
-        peaks["gamma_max"] = max(peaks["gamma_max"], gamma_max)
-        peaks["f_inter"] = max(peaks["f_inter"], f_inter)
-        peaks["tracking"] = max(peaks["tracking"], math.sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2]))
-        peaks["reach"] = max(peaks["reach"], posture.reach_error_m)
-        if self.obstacles and (self.k - 1) % self._transform_every == 0:
-            base = (float(self.q[0]), float(self.q[1]), float(self.q[2]))
-            peaks["intrusion"] = max(peaks["intrusion"], footprint_overlap(self.obstacles, base, self.base_size))
-        self._samples += 1
+        full = self._chunk.append(t, (
+            *posture.q_deg, *posture.gamma, posture.gamma_max, math.hypot(ex, ez), ex, ez,
+            *fe, *f_inter.tolist(), px, py, pz, *p_hat_floats, *(q_floats if self._joint_names else ()), *torque.tolist(),
+            q0, q1, q2, *position.tolist(), *quat.tolist(), *partner.skeleton_state(), *hand, posture.reach_error_m,
+        ))
+        self.k = k + 1
+        if full:
+            self.flush()
 
-    def record(self, recorder: Recorder) -> None:
-        """Write this tick's samples: scalars and the wrist wrench at full rate, transforms and skeleton lower.
+    def flush(self) -> None:
+        """Add the rows kept since the last flush to the trial's measures, and hand them to
+        the recorder: the events due, the scalars and the wrist wrench of every tick, the
+        transforms at ``transform_rate_hz`` and the partner skeletons at ``skeleton_rate_hz``
+        (in one batched forward-kinematics call).
 
-        Rows are buffered and handed over every :attr:`CoCarryingSimSpec.record_chunk_s`;
-        call :meth:`finish_recording` after the last tick to hand over the rest. A tick
-        whose :attr:`record_due` is False has nothing for it (its row is already kept), so
-        the loop may skip the call.
+        :meth:`tick` flushes every :attr:`CoCarryingSimSpec.record_chunk_s` and
+        :meth:`outcome` at the end; call it to hand the samples over sooner (e.g. before a pause).
         """
-        if self._chunk is None:
-            raise CoCarryingError("record() needs start_recording() before the first tick")
-        t = self.t
-        while self._events and self._events[0][0] <= t:
-            recorder.event(t, self._events.pop(0)[1])
-        k = self.k - 1
-        if k % self._transform_every == 0:
-            q0, q1, q2 = self.q.tolist()[:3]
-            self._frames.append(t, (q0, q1, q2, *self.position.tolist(), *self.quat.tolist(), *self.partner.pelvis))
-        if k % self._skeleton_every == 0:
-            self._pending_skeletons.append((t, *self.partner.skeleton_pose()))
-        if self._chunk_full:
-            self.finish_recording(recorder)
-
-    def start_recording(self) -> None:
-        """Have each :meth:`tick` keep its row of samples for :meth:`record` (call before the first tick)."""
-        self._chunk = ChunkBuffer(self._row_columns, self._chunk_rows)
-        self._chunk_full = False
-
-    def finish_recording(self, recorder: Recorder) -> None:
-        """Hand what :meth:`record` holds to ``recorder``: the buffered per-tick rows, the
-        transforms and the partner skeletons (computed here, in one batched forward-kinematics call)."""
         # Everything at once, every record_chunk_s: the recorder's code and buffers stay out
         # of the control loop's caches between chunks (measured in bench_trial_recording.py).
-        if self._chunk is None:
-            return
         t, values = self._chunk.take()
-        self._chunk_full = False
-        if t.size:
-            n, f = len(self._scalar_names), self._f_inter_column
-            recorder.scalar_chunk(t, self._scalar_names, values[:, :n])
-            recorder.wrench_chunk("wrist_ft", t, values[:, f : f + 3], values[:, n:])
-        times, frames = self._frames.take()
-        if times.size:
-            n, zero = times.size, np.zeros(times.size)
+        first, self._chunk_first_tick = self._chunk_first_tick, self._chunk_first_tick + t.size
+        if not t.size:
+            return
+        ticks = np.arange(first, first + t.size)
+        self._add_measures(ticks, values)
+        if self._recording:
+            self._record(ticks, t, values)
+
+    def _add_measures(self, ticks: np.ndarray, values: np.ndarray) -> None:
+        """Add rows (n, columns) of ticks (n,) to the sums and peaks of :meth:`outcome`."""
+        column, sums, peaks = self._column, self._sums, self._peaks
+
+        def norms(first: str) -> np.ndarray:
+            i = column[first]
+            return np.sqrt(np.square(values[:, i : i + 3]).sum(axis=1))
+
+        gamma_max = values[:, column["gamma_max"]]
+        f_inter = norms("f_inter_x")
+        p_hat, ee = column["p_hat_x"], column["ee_x"]
+        tracking = np.sqrt(np.square(values[:, p_hat : p_hat + 3] - values[:, ee : ee + 3]).sum(axis=1))
+        strength = max(self.traits.pull_strength_n, 1e-9)
+        for key, samples in (
+            ("gamma_max", gamma_max),
+            ("g1", values[:, column["gamma_1"]]),
+            ("g2", values[:, column["gamma_2"]]),
+            ("g3", values[:, column["gamma_3"]]),
+            ("e", values[:, column["e_norm"]]),
+            ("f_ergo", norms("f_ergo_x")),
+            ("f_inter", f_inter),
+            ("discomfort", np.minimum(gamma_max, 1.0)),
+            ("exertion", np.minimum(norms("hand_x") / strength, 1.0)),
+        ):
+            sums[key] += float(samples.sum())
+        for key, samples in (
+            ("gamma_max", gamma_max),
+            ("f_inter", f_inter),
+            ("tracking", tracking),
+            ("reach", values[:, column["reach_error"]]),
+        ):
+            peaks[key] = max(peaks[key], float(samples.max()))
+        if self.obstacles:
+            base = column["base_x"]
+            for x, y, yaw in values[ticks % self._transform_every == 0, base : base + 3].tolist():
+                peaks["intrusion"] = max(peaks["intrusion"], footprint_overlap(self.obstacles, (x, y, yaw), self.base_size))
+        self._samples += ticks.size
+
+    def _record(self, ticks: np.ndarray, t: np.ndarray, values: np.ndarray) -> None:
+        """Hand rows (n, columns) of ticks (n,) at times t (n,) [s] to the recorder."""
+        recorder, column, events = self.recorder, self._column, self._events
+        while events and events[0][0] <= t[-1]:
+            # at the first tick at or after the event, as a tick by tick check would
+            recorder.event(float(t[np.searchsorted(t, events[0][0])]), events.pop(0)[1])
+        n, f = len(self._scalar_names), column["f_inter_x"]
+        recorder.scalar_chunk(t, self._scalar_names, values[:, :n])
+        torque = column["wrist_tx"]
+        recorder.wrench_chunk("wrist_ft", t, values[:, f : f + 3], values[:, torque : torque + 3])
+        skeleton = column[SKELETON_STATE[0]]
+        rows = ticks % self._transform_every == 0
+        if rows.any():
+            times, state = t[rows], values[rows, skeleton:]
+            frames = values[rows, column["base_x"] : column["base_x"] + len(FRAME_COLUMNS)]
+            zero = np.zeros(times.size)
             half_yaw = 0.5 * frames[:, 2]
             base = np.column_stack((np.cos(half_yaw), zero, zero, np.sin(half_yaw)))
             recorder.transform_chunk("world", "base", times, np.column_stack((frames[:, :2], zero)), base)
             recorder.transform_chunk("world", "ee", times, frames[:, 3:6], frames[:, 6:10])
-            facing_back = np.tile([0.0, 0.0, 0.0, 1.0], (n, 1))  # the partner faces -x: yaw 180 deg
-            recorder.transform_chunk("world", "partner_pelvis", times, frames[:, 10:13], facing_back)
-        pending, self._pending_skeletons = self._pending_skeletons, []
-        if pending:
-            times, poses, pelvis_z = zip(*pending)
-            for ti, joints in zip(times, skeletons(self.partner.body, np.array(poses), np.array(pelvis_z))):
+            facing_back = np.tile([0.0, 0.0, 0.0, 1.0], (times.size, 1))  # the partner faces -x: yaw 180 deg
+            recorder.transform_chunk("world", "partner_pelvis", times, state[:, 3:6], facing_back)
+        rows = ticks % self._skeleton_every == 0
+        if rows.any():
+            states = values[rows, skeleton : skeleton + len(SKELETON_STATE)]
+            for ti, joints in zip(t[rows].tolist(), skeletons(self.partner.body, states)):
                 recorder.skeleton("partner", ti, joints)
 
     def outcome(self) -> Outcome:
-        """The trial's measures (see :data:`TRIAL_MEASURES`), course log and events."""
+        """The trial's measures (see :data:`TRIAL_MEASURES`), course log and events (flushes first)."""
+        self.flush()
         station, n = self.station, max(self._samples, 1)
         mujoco.mj_forward(self.model, self.data)
         final_ee = self.robot.ee_pose(self.data)[0]

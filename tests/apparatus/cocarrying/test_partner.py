@@ -333,17 +333,17 @@ def test_batched_skeletons_are_the_single_ones():
     partner = _partner(1.75, 0.57)
     handle = np.array([1.0, 0.4, 0.85])
     partner.reset(handle)
-    singles, poses, heights = [], [], []
+    singles, states = [], []
     for k in range(6):
         partner.squat_m = -0.02 * k
         partner.pelvis[2] = partner.hip_height + partner.squat_m
         partner.observe(handle + np.array([0.01 * k, 0.0, -0.01 * k]))
         singles.append(partner.skeleton())
-        pose, height = partner.skeleton_pose()
-        poses.append(pose)
-        heights.append(height)
-    batch = skeletons(partner.body, np.array(poses), np.array(heights))
+        states.append(partner.skeleton_state())
+    batch = skeletons(partner.body, np.array(states))
     np.testing.assert_allclose(batch, np.array(singles), rtol=0, atol=1e-12)
+    with pytest.raises(ValueError, match=r"partner states \(n, 7\)"):
+        skeletons(partner.body, np.zeros((2, 6)))
 
 
 def test_calls_out_of_order_and_bad_inputs_are_named():

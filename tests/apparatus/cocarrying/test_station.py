@@ -196,6 +196,15 @@ def test_a_trial_of_each_mode_is_finite_and_within_limits(station, mode):
     assert measures["partner_reach_error_max_mm"] < 5.0  # the partner keeps hold of the handle
     assert len(rec.transforms["base"]) == len(rec.transforms["ee"]) == n // 10  # 50 Hz
     assert len(rec.skeletons) == math.ceil(n / 17) and rec.skeletons[0][1].shape == (17, 3)  # ~30 Hz
+    # The measures and the recording come from the same per-tick rows.
+    assert measures["e_norm_mean"] == pytest.approx(rec.array("e_norm").mean(), rel=1e-12)
+    f_ergo = np.column_stack([rec.array(f"f_ergo_{axis}") for axis in "xyz"])
+    assert measures["f_ergo_mean"] == pytest.approx(np.linalg.norm(f_ergo, axis=1).mean(), rel=1e-12, abs=1e-15)
+    pelvis = {round(t / station.dt): translation for t, translation, _ in rec.transforms["partner_pelvis"]}
+    common = [(round(t / station.dt), joints) for t, joints in rec.skeletons if round(t / station.dt) in pelvis]
+    assert len(common) == len(range(0, n, 170))  # ticks on both the 50 Hz and the 1/17 grid
+    for k, joints in common:
+        np.testing.assert_allclose(joints[0], pelvis[k], rtol=0, atol=1e-12)
     if mode == "NA":
         assert np.all(rec.array("f_ergo_x") == 0.0) and np.all(rec.array("f_ergo_z") == 0.0)
         np.testing.assert_array_equal(rec.array("p_hat_z"), rec.array("p_z"))
