@@ -134,6 +134,9 @@ class Recorder(Protocol):
     def skeleton(self, name: str, t: float, joints: np.ndarray) -> None:
         """Record a ``(17, 3)`` world-frame skeleton [m] under ``name`` ("estimated", "true")."""
 
+    def skeleton_chunk(self, name: str, t: np.ndarray, joints: np.ndarray) -> None:
+        """Record many skeletons ``name`` at once: ``t`` (n,), joints (n, 17, 3) [m]; the same as a ``skeleton`` call per row."""
+
     def transform(self, parent: str, child: str, t: float, translation: np.ndarray, quaternion_wxyz: np.ndarray) -> None:
         """Record the pose of frame ``child`` in ``parent``: translation [m] (3,), unit quaternion (4,) w-x-y-z."""
 
@@ -163,6 +166,9 @@ class NullRecorder:
         return None
 
     def skeleton(self, name: str, t: float, joints: np.ndarray) -> None:
+        return None
+
+    def skeleton_chunk(self, name: str, t: np.ndarray, joints: np.ndarray) -> None:
         return None
 
     def transform(self, parent: str, child: str, t: float, translation: np.ndarray, quaternion_wxyz: np.ndarray) -> None:

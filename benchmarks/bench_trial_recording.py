@@ -33,10 +33,12 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--runs", type=int, default=5, help="trials of each kind")
     parser.add_argument("--compression", choices=["zstd", "lz4", "none"], default=None, help="default: RecordingParams' default")
+    parser.add_argument("--record-chunk-s", type=float, default=None, help="the station's record_chunk_s [s]; default: its default")
     args = parser.parse_args()
     params = RecordingParams() if args.compression is None else RecordingParams(compression=args.compression)
 
-    station = CoCarryingStation(CoCarryingSimSpec(kind="cocarrying_sim"))
+    chunk = {} if args.record_chunk_s is None else {"record_chunk_s": args.record_chunk_s}
+    station = CoCarryingStation(CoCarryingSimSpec(kind="cocarrying_sim", **chunk))
     subject = Subject("P01", 0, None, 1.70, None, 0.54)
     settings = CoCarryingConditionSettings(mode="EIB")
     kinds = ("without", "inline", "process")
@@ -70,7 +72,8 @@ def main() -> None:
     ticks = station.n_ticks
     messages = summary.message_count
     samples = sum(c.sample_count for c in summary.channels)
-    print(f"22.5 s EIB trial, {ticks} ticks at 500 Hz, {args.runs} runs of each kind, compression {params.compression}")
+    print(f"22.5 s EIB trial, {ticks} ticks at 500 Hz, {args.runs} runs of each kind, compression {params.compression}, "
+          f"rows handed over every {station.spec.record_chunk_s} s")
     print(f"file: {size / 1e6:.2f} MB, {messages} messages holding {samples} samples")
     without = min(wall["without"])
     print(f"without recording: {without:.3f} s wall ({1e6 * without / ticks:.1f} us per tick)")

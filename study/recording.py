@@ -612,6 +612,20 @@ class McapTrialRecorder:
             self._next_scene_t[name] = -math.inf if self._scene_period_s is None else t + self._scene_period_s
             self._scene_channels[name].log(self._scene(name, stamp, arr), log_time=log_time)
 
+    def skeleton_chunk(self, name: str, t: np.ndarray, joints: np.ndarray) -> None:
+        """Record many skeletons ``name`` at once: ``t`` (n,) [s], ``joints`` (n, 17, 3) [m];
+        the same messages as a :meth:`skeleton` call per skeleton."""
+        arr = np.asarray(joints, dtype=np.float64)
+        if arr.ndim != 3 or arr.shape[1:] != (N_JOINTS, 3):
+            raise RecordingError(f"skeleton '{name}': expected joints of shape (n, {N_JOINTS}, 3), got {arr.shape}")
+        times, _, log_times = self._chunk(f"skeleton chunk '{name}'", t, arr.reshape(len(arr), 3 * N_JOINTS), 3 * N_JOINTS)
+        if not self._templates:
+            for ti, skeleton in zip(times.tolist(), arr):
+                self.skeleton(name, ti, skeleton)
+            return
+        for ti, log_time, skeleton in zip(times.tolist(), log_times.tolist(), arr):
+            self._skeleton_template(name, ti, log_time, skeleton)
+
     def _skeleton_template(self, name: str, t: float, log_time: int, arr: np.ndarray) -> None:
         """:meth:`skeleton` with protobuf bytes filled into templates (protobuf_encoding "template")."""
         joints_log = self._raw_logs.get(name)

@@ -231,6 +231,10 @@ class RemoteRecorder:
     def skeleton(self, name: str, t: float, joints: np.ndarray) -> None:
         self._add(t, "skeleton", (name, t, np.array(joints)))
 
+    def skeleton_chunk(self, name: str, t: np.ndarray, joints: np.ndarray) -> None:
+        times = np.asarray(t, dtype=float)
+        self._add_chunk("skeleton_chunk", times, (name, times, np.asarray(joints)))
+
     def transform(self, parent: str, child: str, t: float, translation: np.ndarray, quaternion_wxyz: np.ndarray) -> None:
         self._add(t, "transform", (parent, child, t, np.array(translation), np.array(quaternion_wxyz)))
 

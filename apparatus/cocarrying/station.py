@@ -197,12 +197,14 @@ class CoCarryingSimSpec(ApparatusSpec):
     transform_rate_hz: float = Field(50.0, gt=0, le=500, description="rate of base and end-effector transforms [Hz]")
     skeleton_rate_hz: float = Field(30.0, gt=0, le=500, description="rate of the partner skeleton [Hz]")
     record_chunk_s: float = Field(
-        0.5,
+        1.0,
         gt=0,
         le=10,
         description=(
             "trial time of the per-tick rows kept before they are added to the measures and handed to "
-            "the recorder at once (scalars, wrist wrench, transforms, skeletons) [s]; a SIGKILL loses at most this much more"
+            "the recorder at once (scalars, wrist wrench, transforms, skeletons) [s]; a SIGKILL loses at most "
+            "this much more. 1 s, the recorder's flush interval: 0.5 s cost the 500 Hz loop ~1 us a tick more "
+            "(benchmarks/bench_trial_recording.py --record-chunk-s)"
         ),
     )
     record_joints: bool = Field(True, description="record the nine joint positions at the control rate")
@@ -815,8 +817,7 @@ class CoCarryingTrial:
         rows = ticks % self._skeleton_every == 0
         if rows.any():
             states = values[rows, skeleton : skeleton + len(SKELETON_STATE)]
-            for ti, joints in zip(t[rows].tolist(), skeletons(self.partner.body, states)):
-                recorder.skeleton("partner", ti, joints)
+            recorder.skeleton_chunk("partner", t[rows], skeletons(self.partner.body, states))
 
     def outcome(self) -> Outcome:
         """The trial's measures (see :data:`TRIAL_MEASURES`), course log and events (flushes first)."""

@@ -54,6 +54,12 @@ class CheckingRecorder:
         self._t(t)
         assert np.asarray(joints).shape == (17, 3) and np.isfinite(joints).all()
 
+    def skeleton_chunk(self, name, t, joints):
+        t = np.asarray(t)
+        assert np.asarray(joints).shape == (t.size, 17, 3)
+        for ti, skeleton in zip(t.tolist(), joints):
+            self.skeleton(name, ti, skeleton)
+
     def transform(self, parent, child, t, translation, quaternion_wxyz):
         self._t(t)
         assert np.asarray(translation).shape == (3,)

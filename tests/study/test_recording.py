@@ -605,6 +605,25 @@ def test_names_protobuf_cannot_hold_are_previewed_in_json(tmp_path):
     assert read_scalars(path, ["t", "x", "γ"])["value"].tolist() == [2.0, 1.0, 2.0]
 
 
+def _written_both_ways(tmp_path, params, calls, chunks, tag=""):
+    """Two files of the same samples: ``calls(rec)`` writes them a call per sample,
+    ``chunks(rec)`` in chunks; returns {"calls": path, "chunks": path}."""
+    files = {}
+    for api, write in (("calls", calls), ("chunks", chunks)):
+        files[api] = tmp_path / f"{api}{tag}.mcap"
+        with McapTrialRecorder(files[api], START_NS, META, params) as rec:
+            write(rec)
+    return files
+
+
+def _payloads(path, topics=None):
+    """(topic, log time, bytes) of every message not on a sample-block channel, by topic then time."""
+    with path.open("rb") as f:
+        found = [(c.topic, m.log_time, m.data) for _, c, m in make_reader(f).iter_messages(topics=topics, log_time_order=False)
+                 if not c.topic.startswith("/blocks")]
+    return sorted(found, key=lambda message: message[:2])  # calls interleave topics differently
+
+
 @pytest.mark.parametrize("layout", ["block", "per_call", "per_name"])
 def test_chunks_record_what_samples_record(tmp_path, layout):
     """scalar_chunk and wrench_chunk store what a scalars() or wrench() call per sample
@@ -614,22 +633,24 @@ def test_chunks_record_what_samples_record(tmp_path, layout):
     values = np.column_stack((np.arange(600.0), -np.arange(600.0), np.arange(600) / 7.0))
     values[17, 1] = math.nan
     force, torque = values, values[:, ::-1] * 0.5
-    files = {}
-    for api in ("samples", "chunks"):
-        path = files[api] = tmp_path / f"{api}.mcap"
-        with McapTrialRecorder(path, START_NS, META, RecordingParams(scalar_layout=layout)) as rec:
-            if api == "samples":
-                for k in range(600):
-                    rec.scalars(t[k], dict(zip(names, values[k].tolist())))
-                    rec.wrench("ft", t[k], force[k], torque[k])
-            else:
-                for start, stop in ((0, 1), (1, 250), (250, 250), (250, 600)):
-                    rec.scalar_chunk(t[start:stop], names, values[start:stop])
-                    rec.wrench_chunk("ft", t[start:stop], force[start:stop], torque[start:stop])
-    pd.testing.assert_frame_equal(read_scalars(files["samples"]), read_scalars(files["chunks"]), check_exact=True)
-    pd.testing.assert_frame_equal(read_wrenches(files["samples"]), read_wrenches(files["chunks"]), check_exact=True)
+
+    def calls(rec):
+        for k in range(600):
+            rec.scalars(t[k], dict(zip(names, values[k].tolist())))
+            rec.wrench("ft", t[k], force[k], torque[k])
+
+    def chunks(rec):
+        for start, stop in ((0, 1), (1, 250), (250, 250), (250, 600)):
+            rec.scalar_chunk(t[start:stop], names, values[start:stop])
+            rec.wrench_chunk("ft", t[start:stop], force[start:stop], torque[start:stop])
+
+    files = _written_both_ways(tmp_path, RecordingParams(scalar_layout=layout), calls, chunks)
+    pd.testing.assert_frame_equal(read_scalars(files["calls"]), read_scalars(files["chunks"]), check_exact=True)
+    pd.testing.assert_frame_equal(read_wrenches(files["calls"]), read_wrenches(files["chunks"]), check_exact=True)
     counts = [{c.topic: (c.message_count if "blocks" not in c.topic else c.sample_count) for c in summarize(f).channels} for f in files.values()]
     assert counts[0] == counts[1]
+    previews = [_payloads(path) for path in files.values()]
+    assert len(previews[0]) > 20 and previews[0] == previews[1]
     with McapTrialRecorder(tmp_path / "bad.mcap", START_NS, META, RecordingParams(scalar_layout=layout)) as rec:
         with pytest.raises(RecordingError, match="distinct names"):
             rec.scalar_chunk(t[:2], ["a", "a"], values[:2, :2])
@@ -644,27 +665,70 @@ def test_chunks_record_what_samples_record(tmp_path, layout):
 
 
 @pytest.mark.parametrize("encoding", ["template", "sdk"])
+def test_skeleton_chunks_record_what_skeleton_calls_record(tmp_path, encoding):
+    t = np.arange(30) / 30.0
+    joints = np.random.default_rng(3).normal(size=(30, 17, 3))
+    joints[4, 2] = math.nan  # a joint left out of the scene, kept in the raw array
+
+    def calls(rec):
+        for k in range(30):
+            rec.skeleton("true", t[k], joints[k])
+
+    def chunks(rec):
+        for start, stop in ((0, 12), (12, 12), (12, 30)):
+            rec.skeleton_chunk("true", t[start:stop], joints[start:stop])
+
+    files = _written_both_ways(tmp_path, RecordingParams(protobuf_encoding=encoding), calls, chunks)
+    by_call, by_chunk = read_skeletons(files["calls"], "true"), read_skeletons(files["chunks"], "true")
+    np.testing.assert_array_equal(by_call.t, by_chunk.t)
+    np.testing.assert_array_equal(by_call.joints, by_chunk.joints)
+    scenes = [_payloads(path, ["/skeleton/true/scene"]) for path in files.values()]
+    assert len(scenes[0]) == 30 and scenes[0] == scenes[1]
+    with McapTrialRecorder(tmp_path / "bad.mcap", START_NS, META) as rec:
+        with pytest.raises(RecordingError, match=r"\(n, 17, 3\)"):
+            rec.skeleton_chunk("true", t[:2], joints[:2, :16])
+        with pytest.raises(RecordingError, match=r"expected t \(n,\) and values \(n, 51\)"):
+            rec.skeleton_chunk("true", t[:3], joints[:2])
+
+
+@pytest.mark.parametrize("encoding", ["template", "sdk"])
 def test_transform_chunks_record_what_transform_calls_record(tmp_path, encoding):
     t = np.arange(40) / 50.0
     angles = 0.1 * np.arange(40)
     translations = np.column_stack((np.sin(angles), np.cos(angles), 0.01 * np.arange(40)))
     quaternions = np.column_stack((np.cos(angles / 2), np.zeros(40), np.zeros(40), np.sin(angles / 2)))
-    files = {}
-    for api in ("calls", "chunks"):
-        path = files[api] = tmp_path / f"{api}.mcap"
-        with McapTrialRecorder(path, START_NS, META, RecordingParams(protobuf_encoding=encoding)) as rec:
-            if api == "calls":
-                for k in range(40):
-                    rec.transform("world", "base", t[k], translations[k], quaternions[k])
-                    rec.transform("world", "ee", t[k], -translations[k], quaternions[k])
-            else:
-                rec.transform_chunk("world", "base", t[:25], translations[:25], quaternions[:25])
-                rec.transform_chunk("world", "ee", t[:25], -translations[:25], quaternions[:25])
-                rec.transform_chunk("world", "base", t[25:], translations[25:], quaternions[25:])
-                rec.transform_chunk("world", "ee", t[25:], -translations[25:], quaternions[25:])
+
+    def calls(rec):
+        for k in range(40):
+            rec.transform("world", "base", t[k], translations[k], quaternions[k])
+            rec.transform("world", "ee", t[k], -translations[k], quaternions[k])
+
+    def chunks(rec):
+        for start, stop in ((0, 25), (25, 40)):
+            rec.transform_chunk("world", "base", t[start:stop], translations[start:stop], quaternions[start:stop])
+            rec.transform_chunk("world", "ee", t[start:stop], -translations[start:stop], quaternions[start:stop])
+
+    files = _written_both_ways(tmp_path, RecordingParams(protobuf_encoding=encoding), calls, chunks)
     pd.testing.assert_frame_equal(read_transforms(files["calls"]), read_transforms(files["chunks"]), check_exact=True)
     with McapTrialRecorder(tmp_path / "bad.mcap", START_NS, META) as rec:
         with pytest.raises(RecordingError, match="quaternion 1 has norm"):
             rec.transform_chunk("world", "ee", t[:2], translations[:2], quaternions[:2] * [[1.0], [2.0]])
         with pytest.raises(RecordingError, match=r"translations \(n, 3\)"):
             rec.transform_chunk("world", "ee", t[:2], translations[:3], quaternions[:2])
+
+
+def test_chunk_previews_pick_the_samples_a_call_per_sample_picks(tmp_path):
+    """Preview selection of a chunk: times on a grid, out of order, and repeated."""
+    for t in (np.arange(100) / 500.0, np.array([0.0, 0.5, 0.1, 0.11, 0.2, 0.9, 0.3]), np.array([0.0, 0.0, 0.01, 0.01, 0.03])):
+        values = np.column_stack((t, -t))
+
+        def calls(rec, t=t, values=values):
+            for ti, row in zip(t, values):
+                rec.scalars(float(ti), {"a": row[0], "b": row[1]})
+
+        def chunks(rec, t=t, values=values):
+            rec.scalar_chunk(t, ["a", "b"], values)
+
+        files = _written_both_ways(tmp_path, RecordingParams(preview_rate_hz=25.0), calls, chunks, f"_{len(t)}")
+        previews = [_payloads(path, ["/scalars"]) for path in files.values()]
+        assert previews[0] == previews[1] and previews[0]

@@ -53,6 +53,10 @@ class MemoryRecorder:
     def skeleton(self, name, t, joints):
         self.skeletons.append((t, np.array(joints)))
 
+    def skeleton_chunk(self, name, t, joints):
+        for ti, skeleton in zip(np.asarray(t).tolist(), joints):
+            self.skeleton(name, ti, skeleton)
+
     def transform(self, parent, child, t, translation, quaternion_wxyz):
         self.transforms[child].append((t, np.array(translation), np.array(quaternion_wxyz)))
 
