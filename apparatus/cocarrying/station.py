@@ -642,9 +642,10 @@ class CoCarryingTrial:
         # Each tick keeps one row, and both the trial's measures and its recording are taken
         # from the rows a chunk at a time (flush()): the scalars, the wrist torque (the wrist
         # force is the f_inter scalars), what the transforms and skeletons are drawn from at
-        # their lower rates, and what only the measures need. One struct pack a tick cost the
-        # 500 Hz loop less than the per-tick measure sums did, and calls at the transform and
-        # skeleton rates cost ~3 us a tick more (benchmarks/bench_trial_recording.py).
+        # their lower rates, and what only the measures need. A tick's struct pack costs about
+        # what the per-tick measure sums it replaced did (a trial recording nothing took as
+        # long before and after), and recorder calls at the transform and skeleton rates cost
+        # ~3 us a tick more (benchmarks/bench_trial_recording.py).
         self._row_columns = self._scalar_names + ("wrist_tx", "wrist_ty", "wrist_tz") + FRAME_COLUMNS + SKELETON_STATE + MEASURE_COLUMNS
         self._column = {name: i for i, name in enumerate(self._row_columns)}
         self._chunk = ChunkBuffer(self._row_columns, max(1, int(round(spec.record_chunk_s / self.dt))))
