@@ -34,8 +34,9 @@ import torch
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 from apparatus.perception.evaluate import EvaluationConfig, evaluate  # noqa: E402
-from apparatus.perception.lifter import Lifter, StreamingLifter, TemporalModel, load_lifter  # noqa: E402
+from apparatus.perception.lifter import Lifter, StreamingLifter, load_lifter  # noqa: E402
 from apparatus.perception.synthetic import held_out_params  # noqa: E402
+from apparatus.perception.temporal_model import TemporalModel  # noqa: E402
 
 WIDTH, HEIGHT = 1920, 1080
 

@@ -4,8 +4,11 @@ Modules, one concept each:
 
 * :mod:`~apparatus.perception.camera` — pinhole camera (intrinsics, extrinsics, projection).
 * :mod:`~apparatus.perception.detector_noise` — how a 2D keypoint detector errs.
-* :mod:`~apparatus.perception.lifter` — the temporal dilated-convolution lifting network
-  and its checkpoint format.
+* :mod:`~apparatus.perception.temporal_model` — the temporal dilated-convolution lifting
+  network (VideoPose3D's layout) and its input normalisation.
+* :mod:`~apparatus.perception.checkpoint` — its checkpoint files (VideoPose3D's and ours).
+* :mod:`~apparatus.perception.lifter` — lifting a camera's keypoints with it, by sequence
+  or frame by frame.
 * :mod:`~apparatus.perception.synthetic` — 2D->3D training pairs from simulated workers.
 * :mod:`~apparatus.perception.train` — the training loop.
 * :mod:`~apparatus.perception.evaluate` — MPJPE, P-MPJPE and the resulting angle/CAP error.

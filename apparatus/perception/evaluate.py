@@ -37,7 +37,8 @@ from apparatus.ergonomics.cap import PARTS, CapConfig, cap_score
 from apparatus.ergonomics.skeleton import JOINTS
 from apparatus.interface import Params
 from apparatus.perception import PerceptionError
-from apparatus.perception.lifter import Lifter, TemporalModel, load_lifter
+from apparatus.perception.lifter import Lifter, load_lifter
+from apparatus.perception.temporal_model import TemporalModel
 from apparatus.perception.synthetic import PoseSequences, SyntheticDataParams, generate, held_out_params
 
 
@@ -162,7 +163,7 @@ def evaluate(
         model: a :class:`Lifter`, a :class:`TemporalModel`, a checkpoint path, or None for
             the shipped model.
         config: test set and scoring choices (default: :class:`EvaluationConfig`).
-        trusted: passed to :func:`~apparatus.perception.lifter.load_checkpoint` for paths.
+        trusted: passed to :func:`~apparatus.perception.checkpoint.load_checkpoint` for paths.
 
     Returns:
         Figure name -> value: ``mpjpe_mm``, ``p_mpjpe_mm``, ``mpjpe_mm_<joint>``,

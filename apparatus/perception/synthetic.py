@@ -40,7 +40,7 @@ from apparatus.interface import Params
 from apparatus.perception import PerceptionError
 from apparatus.perception.camera import Camera, CameraParams, placement
 from apparatus.perception.detector_noise import DetectorNoiseParams, corrupt
-from apparatus.perception.lifter import normalize_screen_coordinates
+from apparatus.perception.temporal_model import normalize_screen_coordinates
 
 Range = tuple[float, float]
 

@@ -45,7 +45,9 @@ from pydantic import Field
 from apparatus.ergonomics.skeleton import MIRROR_PAIRS, N_JOINTS
 from apparatus.interface import Params
 from apparatus.perception import PerceptionError
-from apparatus.perception.lifter import Lifter, TemporalModel, load_checkpoint, save_checkpoint
+from apparatus.perception.checkpoint import load_checkpoint, save_checkpoint
+from apparatus.perception.lifter import Lifter
+from apparatus.perception.temporal_model import TemporalModel
 from apparatus.perception.synthetic import PoseSequences, SyntheticDataParams, generate, held_out_params
 
 _FLIP_ORDER = list(range(N_JOINTS))
@@ -169,7 +171,7 @@ def fit(
     Args:
         model: the network (its architecture must match ``config``).
         inputs: ``(S, T, 17, 2)`` normalised 2D keypoints (see
-            :func:`~apparatus.perception.lifter.normalize_screen_coordinates`).
+            :func:`~apparatus.perception.temporal_model.normalize_screen_coordinates`).
         targets: ``(S, T, 17, 3)`` root-relative camera-frame joints [m].
         config: the run's settings (``data`` and ``validation`` are only recorded here).
         out_path: checkpoint written after every epoch (atomically).

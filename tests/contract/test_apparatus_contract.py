@@ -97,7 +97,8 @@ def _gola() -> tuple[Apparatus, list[tuple[str, ConditionSettings]]]:
 
     from apparatus.gola.station import GolaStation
     from apparatus.gola.station_spec import GolaConditionSettings, GolaSimSpec
-    from apparatus.perception.lifter import Lifter, TemporalModel
+    from apparatus.perception.lifter import Lifter
+    from apparatus.perception.temporal_model import TemporalModel
 
     torch.manual_seed(0)
     model = TemporalModel(filter_widths=(3, 3, 3), channels=32)

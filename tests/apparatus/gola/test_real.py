@@ -33,7 +33,9 @@ from apparatus.gola.transport import FakeTransport, RosbridgeTransport, Transpor
 from apparatus.interface import Apparatus, NullRecorder, Subject, TrialSpec
 from apparatus.perception.camera import CameraParams
 from apparatus.perception.detector_noise import DetectorNoiseParams
-from apparatus.perception.lifter import TemporalModel, load_lifter, save_checkpoint
+from apparatus.perception.checkpoint import save_checkpoint
+from apparatus.perception.lifter import load_lifter
+from apparatus.perception.temporal_model import TemporalModel
 from apparatus.perception.synthetic import generate, held_out_params
 from apparatus.perception.video import KeypointModelParams
 

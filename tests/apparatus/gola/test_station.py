@@ -8,7 +8,8 @@ import pytest
 from apparatus.gola.station import CAP_PARTS, GolaStation
 from apparatus.gola.station_spec import GolaConditionSettings, GolaSimSpec
 from apparatus.interface import NullRecorder, Subject, TrialSpec
-from apparatus.perception.lifter import Lifter, TemporalModel
+from apparatus.perception.lifter import Lifter
+from apparatus.perception.temporal_model import TemporalModel
 
 PLACEMENTS = ("fixed", "elbow_height", "worker_selected", "learnt")
 

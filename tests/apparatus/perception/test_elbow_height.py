@@ -67,7 +67,8 @@ def test_rotation_must_be_a_unit_quaternion():
 
 
 def test_lift_world_places_the_lifted_skeleton_in_the_world():
-    from apparatus.perception.lifter import Lifter, TemporalModel
+    from apparatus.perception.lifter import Lifter
+    from apparatus.perception.temporal_model import TemporalModel
 
     class Oracle(TemporalModel):
         """Returns the true root-relative joints: isolates the placement from the network."""

@@ -7,16 +7,9 @@ import pytest
 import torch
 
 from apparatus.perception import PerceptionError
-from apparatus.perception.lifter import (
-    Lifter,
-    StreamingLifter,
-    TemporalModel,
-    image_coordinates,
-    load_checkpoint,
-    load_lifter,
-    normalize_screen_coordinates,
-    save_checkpoint,
-)
+from apparatus.perception.checkpoint import load_checkpoint, save_checkpoint
+from apparatus.perception.lifter import Lifter, StreamingLifter, load_lifter
+from apparatus.perception.temporal_model import TemporalModel, image_coordinates, normalize_screen_coordinates
 
 
 def randomised(model: TemporalModel, seed: int = 0) -> TemporalModel:

@@ -7,7 +7,7 @@ import pytest
 import torch
 
 from apparatus.perception import PerceptionError
-from apparatus.perception.lifter import load_checkpoint
+from apparatus.perception.checkpoint import load_checkpoint
 from apparatus.perception.synthetic import SyntheticDataParams, generate, held_out_params
 from apparatus.perception.train import TrainConfig, TrainProgress, build_model, fit, train, validation_mpjpe_mm
 
