@@ -5,7 +5,7 @@ At 500 Hz a recorder call per tick and channel costs more than the numbers it st
 its channel. :class:`ChunkBuffer` keeps the samples of a fixed set of columns in one
 byte buffer, so a tick costs one ``struct`` pack, and the station passes full
 chunks to :meth:`apparatus.interface.Recorder.scalar_chunk` (and ``wrench_chunk``).
-Samples still buffered when the process dies are lost: keep chunks short (~0.5 s).
+Samples still buffered when the process dies are lost: keep chunks short (~1 s).
 """
 
 from __future__ import annotations

@@ -5,7 +5,7 @@
    MuJoCo step2, DMP step, the tick's row for the measures) over full EIB-C trials: median
    and p99 on one pinned core, real-time factor at 500 Hz, and the ratio to a bare ``mj_step``
    of the same model timed in the same run. The measures are added from the rows every
-   0.5 s (``CoCarryingTrial.flush``, on the ticks that fill a chunk; in the mean and p99).
+   ``record_chunk_s`` (``CoCarryingTrial.flush``, on the ticks that fill a chunk; in the mean and p99).
 2. The full study as seed 001 ran it: six virtual subjects (height 1.70 +- 0.18 m, arm
    0.54 +- 0.09 m, truncated normals) x NA, EIB, EIB-C, one 22.5 s trial each, with the
    station constructed directly (no study package, nothing recorded): wall time, and the

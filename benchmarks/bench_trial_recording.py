@@ -3,7 +3,7 @@ run with a NullRecorder, with the MCAP recorder in the trial's process ("inline"
 it in a writer process (study.recording_process, ``hrcstudy run --writer-process``), in turn.
 
 What the co-carrying station records per trial: 31 scalars and the wrist wrench at every
-tick (handed over in 0.5 s chunks), three transforms at 50 Hz, the partner skeleton at
+tick (handed over a second at a time), three transforms at 50 Hz, the partner skeleton at
 30 Hz and the study events (issue 8's goal: < 10 % overhead at full rate).
 
 This machine is a shared VM whose wall-clock times drift by 10 % between runs, so the runs
