@@ -122,6 +122,17 @@ def import_roslibpy() -> Any:
         raise TransportError("the rosbridge transport needs the Python package roslibpy, which is not installed: pip install roslibpy") from exc
 
 
+def _stop_reconnecting(ros: Any) -> None:
+    """Stop roslibpy's automatic reconnection of ``ros`` (its default client factory is a
+    twisted ``ReconnectingClientFactory`` that retries forever): without this a link whose
+    first connection failed, or that was lost before :meth:`RosbridgeTransport.close`,
+    connects again in the background whenever rosbridge comes (back) up, and re-advertises
+    and re-subscribes its topics. ``stopTrying`` must run on the reactor thread."""
+    stop_trying = getattr(ros.factory, "stopTrying", None)
+    if stop_trying is not None:
+        ros.call_later(0, stop_trying)
+
+
 class RosbridgeTransport:
     """A :class:`RobotTransport` to an Intera Sawyer over rosbridge (see the module docstring).
 
@@ -161,8 +172,12 @@ class RosbridgeTransport:
         try:
             ros.run(timeout=p.connect_timeout_s)
         except Exception as exc:  # roslibpy raises its own and twisted's exceptions here
+            _stop_reconnecting(ros)
             raise TransportError(f"cannot reach rosbridge at ws://{p.host}:{p.port} within {p.connect_timeout_s} s ({type(exc).__name__}); is rosbridge_server running?") from exc
         self._roslibpy, self._ros = roslibpy, ros
+        with self._lock:  # a reconnect after close() must wait for a fresh joint state, not reuse the old one
+            self._latest = None
+            self._arrived.clear()
         self._command = roslibpy.Topic(ros, p.joint_command_topic, "intera_core_msgs/JointCommand")
         self._command.advertise()
         speed = roslibpy.Topic(ros, p.speed_ratio_topic, "std_msgs/Float64")
@@ -203,6 +218,7 @@ class RosbridgeTransport:
             if self._command is not None:
                 self._command.unadvertise()
         finally:
+            _stop_reconnecting(self._ros)
             self._ros.close()
             self._ros = None
 
