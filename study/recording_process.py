@@ -183,9 +183,9 @@ class RecordingProcess:
 class RemoteRecorder:
     """The trial's side of a recording in a :class:`RecordingProcess`: a :class:`apparatus.interface.Recorder`.
 
-    Arguments are copied when a call is made (the caller may reuse its arrays): chunks are
-    serialised and sent at once, other calls' arrays copied into the batch. Use as a
-    context manager, as :class:`study.recording.McapTrialRecorder`.
+    Arguments are copied into the batch when a call is made (the caller may reuse its
+    arrays at once), and the batch is sent every ``send_every_s`` of trial time (see the
+    module docstring). Use as a context manager, as :class:`study.recording.McapTrialRecorder`.
     """
 
     def __init__(self, writer: RecordingProcess, path: Path, send_every_s: float) -> None:
@@ -225,29 +225,29 @@ class RemoteRecorder:
         self._add(t, "scalars", (t, dict(values)))
 
     def scalar_chunk(self, t: np.ndarray, names: Sequence[str], values: np.ndarray) -> None:
-        times = np.asarray(t, dtype=float)
-        self._add_chunk("scalar_chunk", times, (times, tuple(names), np.asarray(values)))
+        times = np.array(t, dtype=float)
+        self._add_chunk("scalar_chunk", times, (times, tuple(names), np.array(values)))
 
     def skeleton(self, name: str, t: float, joints: np.ndarray) -> None:
         self._add(t, "skeleton", (name, t, np.array(joints)))
 
     def skeleton_chunk(self, name: str, t: np.ndarray, joints: np.ndarray) -> None:
-        times = np.asarray(t, dtype=float)
-        self._add_chunk("skeleton_chunk", times, (name, times, np.asarray(joints)))
+        times = np.array(t, dtype=float)
+        self._add_chunk("skeleton_chunk", times, (name, times, np.array(joints)))
 
     def transform(self, parent: str, child: str, t: float, translation: np.ndarray, quaternion_wxyz: np.ndarray) -> None:
         self._add(t, "transform", (parent, child, t, np.array(translation), np.array(quaternion_wxyz)))
 
     def transform_chunk(self, parent: str, child: str, t: np.ndarray, translations: np.ndarray, quaternions_wxyz: np.ndarray) -> None:
-        times = np.asarray(t, dtype=float)
-        self._add_chunk("transform_chunk", times, (parent, child, times, np.asarray(translations), np.asarray(quaternions_wxyz)))
+        times = np.array(t, dtype=float)
+        self._add_chunk("transform_chunk", times, (parent, child, times, np.array(translations), np.array(quaternions_wxyz)))
 
     def wrench(self, name: str, t: float, force: np.ndarray, torque: np.ndarray) -> None:
         self._add(t, "wrench", (name, t, np.array(force), np.array(torque)))
 
     def wrench_chunk(self, name: str, t: np.ndarray, force: np.ndarray, torque: np.ndarray) -> None:
-        times = np.asarray(t, dtype=float)
-        self._add_chunk("wrench_chunk", times, (name, times, np.asarray(force), np.asarray(torque)))
+        times = np.array(t, dtype=float)
+        self._add_chunk("wrench_chunk", times, (name, times, np.array(force), np.array(torque)))
 
     def event(self, t: float, text: str) -> None:
         self._add(t, "event", (t, str(text)))

@@ -44,9 +44,15 @@ def _record(rec) -> None:
         if k % 100 == 0:
             rec.event(t[k], f"marker {k}")
             rec.image("front", t[k], jpeg.tobytes(), "camera_front")
-    rec.scalar_chunk(t, ["p_x", "p_y"], np.column_stack((t, -t)))
+    rows = np.column_stack((t, -t))
+    rec.scalar_chunk(t, ["p_x", "p_y"], rows)
+    rows *= 2.0  # a caller reusing its buffer at once: the chunk before keeps its values
+    rec.scalar_chunk(t + 1.0, ["p_x", "p_y"], rows)
     rec.wrench_chunk("handle", t, np.ones((300, 3)), np.zeros((300, 3)))
     rec.transform_chunk("world", "base", t, np.column_stack((t, t, t)), quaternions)
+    skeletons = np.stack([joints + 0.1 * i for i in range(5)])
+    rec.skeleton_chunk("true", 0.6 + np.arange(5) / 30.0, skeletons)
+    skeletons[:] = 0.0
 
 
 def test_remote_recorder_writes_what_the_recorder_writes(tmp_path):
