@@ -674,6 +674,7 @@ class CoCarryingTrial:
         position, quat = robot.ee_pose(data)
         robot.ee_jacobian(data, self._jac)
         f_inter, torque = robot.wrist_wrench(data)
+        fi = f_inter.tolist()  # for the admittance and the tick's row
         handle = self._site_xpos[self._handle_site].copy()
         posture = partner.observe(handle)
         # the DMP's reference as floats (bit-identical to its array properties)
@@ -683,7 +684,7 @@ class CoCarryingTrial:
             # Plain floats, the same operations as AdmittanceController.step on arrays.
             ex, ey, ez = posture.e_world
             fe0, fe1, fe2 = fe = self._f_ergo_law(posture.gamma_max, ex, ey, ez)
-            fi0, fi1, fi2 = f_inter.tolist()
+            fi0, fi1, fi2 = fi
             tau = self.tau
             p_hat, z_hat, _, frozen = self.admittance.advance(
                 [px, py, pz], (v0 * tau, v1 * tau, v2 * tau), (fe0 + fi0, fe1 + fi1, fe2 + fi2), tau, t * self._inverse_duration
@@ -728,7 +729,7 @@ class CoCarryingTrial:
         ex, _, ez = posture.e_world
         full = self._chunk.append(t, (
             *posture.q_deg, *posture.gamma, posture.gamma_max, math.hypot(ex, ez), ex, ez,
-            *fe, *f_inter.tolist(), px, py, pz, *p_hat_floats, *(q_floats if self._joint_names else ()), *torque.tolist(),
+            *fe, *fi, px, py, pz, *p_hat_floats, *(q_floats if self._joint_names else ()), *torque.tolist(),
             q0, q1, q2, *position.tolist(), *quat.tolist(), *partner.skeleton_state(), *hand, posture.reach_error_m,
         ))
         self.k = k + 1
