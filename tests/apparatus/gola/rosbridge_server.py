@@ -24,6 +24,7 @@ messages or type checking of messages beyond the joint command's fields.
 from __future__ import annotations
 
 import asyncio
+import contextlib
 import json
 import random
 import threading
@@ -184,10 +185,11 @@ class FakeSawyerBridge:
             self._subscribers[connection] = {}
             self._cond.notify_all()
         try:
-            async for raw in connection:
-                self._receive(connection, json.loads(raw))
-        except ConnectionClosed:
-            pass
+            # A client that drops without a close handshake (as a killed one does) ends
+            # its connection here: that is normal, not an error of the fake robot.
+            with contextlib.suppress(ConnectionClosed):
+                async for raw in connection:
+                    self._receive(connection, json.loads(raw))
         finally:
             with self._cond:
                 self._subscribers.pop(connection, None)
@@ -252,10 +254,9 @@ class FakeSawyerBridge:
             }
             text = json.dumps({"op": "publish", "topic": self.joint_state_topic, "msg": state})
             for connection in receivers:
-                try:
+                # A client that has just gone: _handle drops its subscriptions.
+                with contextlib.suppress(ConnectionClosed):
                     await connection.send(text)
-                except ConnectionClosed:
-                    pass
             if receivers:
                 with self._cond:
                     self.states_sent += 1
