@@ -8,8 +8,9 @@ process on another core; the trial gets a :class:`RemoteRecorder`, which impleme
 :class:`apparatus.interface.Recorder` by copying each call's arguments into a batch and
 sending the batch over a pipe every :attr:`RemoteRecorder.send_every_s` of trial time: a
 call whose time (a chunk's: its last sample's) passes the next send time first sends the
-calls held before it, so the chunks a station hands over together go in one message. The file is the same one the
-recorder would write in the trial's process (the contract test suite checks it).
+calls held before it, so the chunks a station hands over together go in one message.
+The file is the same one the recorder would write in the trial's process (the contract
+test suite checks it).
 
 Errors: the child checks every call as the recorder does, but after the call returned.
 The first error is raised as :class:`RecordingError` at the next send (within
@@ -18,9 +19,9 @@ are not written.
 
 Crash safety: if the trial's process dies (SIGKILL), the child sees the pipe close and
 closes the file with status "aborted: ..." (everything sent is kept; the calls held, up
-to ``send_every_s`` of trial time or a station's last chunk, are lost); if both die, the file reads as a killed writer's does
-(:mod:`study.timeseries`). The child ignores SIGINT, so Ctrl-C in a terminal stops the
-study, whose exit closes the recording properly.
+to ``send_every_s`` of trial time or a station's last chunk, are lost); if both die, the
+file reads as a killed writer's does (:mod:`study.timeseries`). The child ignores SIGINT,
+so Ctrl-C in a terminal stops the study, whose exit closes the recording properly.
 """
 
 from __future__ import annotations
