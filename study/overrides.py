@@ -91,6 +91,17 @@ def parse_set(text: str) -> tuple[str, list[Any]]:
     return _key(key, "--set"), [parse_value(v) for v in _split_values(values)]
 
 
+def parse_single_sets(texts: Sequence[str], command: str) -> tuple[Override, ...]:
+    """Each ``key=value`` of a command that takes one value per key (``power``, ``learners compare``)."""
+    found = []
+    for text in texts:
+        key, parsed = parse_set(text)
+        if len(parsed) != 1:
+            raise OverrideError([f"--set {text}: {command} takes one value per key (a sweep takes several)"])
+        found.append(Override(key, parsed[0]))
+    return tuple(found)
+
+
 def parse_range(text: str) -> tuple[str, float, float]:
     """``key=lo:hi`` -> (key, lo, hi) with lo < hi."""
     key, sep, bounds = text.partition("=")

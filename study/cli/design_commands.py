@@ -71,18 +71,6 @@ def _options(*args, **kwargs):
         fail(str(exc), EXIT_INVALID)
 
 
-def _overrides(values: list[str]):
-    from study.overrides import Override, OverrideError, parse_set
-
-    found = []
-    for text in values:
-        key, parsed = parse_set(text)
-        if len(parsed) != 1:
-            raise OverrideError([f"--set {text}: power takes one value per key (a sweep takes several)"])
-        found.append(Override(key, parsed[0]))
-    return tuple(found)
-
-
 @command()
 def power(
     protocol: Path = typer.Argument(..., metavar="PROTOCOL", help="protocol file (simulated participants)"),
@@ -100,10 +88,11 @@ def power(
     """Estimate the power of every test of a protocol at several study sizes, by simulating virtual participants."""
     from study import power_report
     from study.loading import load_protocol
+    from study.overrides import parse_single_sets
     from study.power import run_power
 
     loaded = load_protocol(protocol)
-    options = _options(_sizes(sizes), replicates, pool, alpha, resimulate=resimulate, overrides=_overrides(set_))
+    options = _options(_sizes(sizes), replicates, pool, alpha, resimulate=resimulate, overrides=parse_single_sets(set_, "power"))
     bar = _Bar(quiet)
     with bar.progress:
         result = run_power(loaded, out_dir, options, _cluster(workers, scheduler), bar)

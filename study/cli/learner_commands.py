@@ -58,18 +58,21 @@ def compare(
     shipped: int | None = typer.Option(None, "--shipped", metavar="N", min=0, help="use only the protocol's first N participants"),
     learners: str = typer.Option("gola,gola_degree,gola_normalised,bayesian,cmaes,grid", "--learners", metavar="NAMES",
                                  help="comma-separated learners to compare"),
+    set_: list[str] = typer.Option([], "--set", metavar="KEY=VALUE",
+                                   help="replace a protocol value first (repeatable), e.g. apparatus.camera_placement.azimuth_deg=60"),
     quiet: bool = typer.Option(False, "--quiet", "-q", help="no line per run"),
 ) -> None:
     """Run every learner on the same virtual workers; write the tables, the comparison and the figure of regret against task cycles."""
     from apparatus.gola.learners.comparison import COMPARED, compare as run_comparison
     from apparatus.gola.learners.comparison_summary import goal_lines, write
     from study.loading import load_protocol
+    from study.overrides import parse_single_sets, variant
 
     names = [n.strip() for n in learners.split(",") if n.strip()]
     unknown = [n for n in names if n not in COMPARED]
     if unknown or not names:
         fail(f"unknown learner(s) {', '.join(unknown) or '(none given)'} (choose from: {', '.join(COMPARED)})", EXIT_INVALID)
-    loaded = load_protocol(protocol)
+    loaded = variant(load_protocol(protocol), parse_single_sets(set_, "learners compare"))
     if loaded.protocol.apparatus.kind != "gola_sim":
         fail(f"{protocol}: the comparison needs the simulated GOLA-HRC station (apparatus kind gola_sim), not {loaded.protocol.apparatus.kind}",
              EXIT_INVALID)
