@@ -4,10 +4,13 @@ Runs ``hrcstudy learners compare protocols/gola_hrc.yaml --pool 0`` (every learn
 shipped study's 20 virtual workers, docs/learners.md) into a folder and prints, per
 learner, the fraction of the improvement between the Fixed pose and each worker's lattice
 optimum that it recovers (95 % bootstrap CI) and its mean task cycles. Goal: a learner that
-recovers at least 80 % in at most 18 task cycles (GOLA-HRC with Table 1: 25 % in 14 cycles
+recovers at least 80 % in at most 18 task cycles (GOLA-HRC with Table 1: 6 % in 29 cycles
 here; docs/learners.md). ``--from DIR`` prints the figures of a comparison already written there.
 
-    python benchmarks/bench_learners.py [--out DIR] [--from DIR] [--shipped N] [--learners NAMES]
+    python benchmarks/bench_learners.py [--out DIR] [--from DIR] [--shipped N] [--learners NAMES] [--set KEY=VALUE ...]
+
+With ``--set apparatus.camera_placement.azimuth_deg=90`` the camera films the workers from
+their side instead of from the front (docs/learners.md, "Where the camera stands").
 
 Takes about 15 CPU minutes (each worker: a 252-pose truth lattice and about 150 task
 cycles of the simulated station for the six learners), much longer on a loaded machine.
@@ -34,6 +37,8 @@ def main() -> None:
     parser.add_argument("--from", dest="existing", type=Path, default=None, help="print the figures of a comparison already in DIR")
     parser.add_argument("--shipped", type=int, default=None, help="only the protocol's first N workers")
     parser.add_argument("--learners", default=None, help="comma-separated learners (default: all)")
+    parser.add_argument("--set", dest="sets", action="append", default=[], metavar="KEY=VALUE",
+                        help="a protocol override for the comparison, e.g. apparatus.camera_placement.azimuth_deg=90 (repeatable)")
     args = parser.parse_args()
 
     import pandas as pd
@@ -48,6 +53,8 @@ def main() -> None:
                    "--out", str(folder), "--pool", "0", "--quiet"]
         command += ["--shipped", str(args.shipped)] if args.shipped is not None else []
         command += ["--learners", args.learners] if args.learners else []
+        for override in args.sets:
+            command += ["--set", override]
         started = time.perf_counter()
         subprocess.run(command, check=True, cwd=ROOT, stdout=subprocess.DEVNULL)
         print(f"comparison: {time.perf_counter() - started:.0f} s wall, in {folder}")

@@ -108,7 +108,11 @@ class BayesianLearner:
         cycles = CheckedCycles(evaluate, workspace)
         candidates = _lattice(workspace, params)
         n_init = min(params.initial_cycles, params.max_cycles)
-        sobol = qmc.Sobol(d=2, scramble=True, seed=int(seeds[0])).random(max(n_init - 1, 1))
+        with warnings.catch_warnings():
+            # SciPy warns when n is not a power of 2: the balance it means is for integration;
+            # a handful of scrambled Sobol points is still spread over the box, which is all a first design needs
+            warnings.filterwarnings("ignore", message="The balance properties of Sobol", category=UserWarning)
+            sobol = qmc.Sobol(d=2, scramble=True, seed=int(seeds[0])).random(max(n_init - 1, 1))
         start = tuple(float(v) for v in workspace.clip(params.p0_m, params.o0_deg))
         planned = [start, *(from_unit_box(workspace, *u) for u in sobol[: n_init - 1])]
 
