@@ -42,7 +42,7 @@ def main() -> None:
     parser.add_argument("--seed", type=int, default=20261218, help="protocol seed the tuning workers are drawn with (not the shipped study's)")
     parser.add_argument("--azimuth", type=float, default=0.0, help="camera azimuth around the worker [deg] (0: in front, as the shipped protocol)")
     parser.add_argument("--set", dest="sets", action="append", default=[], metavar="KEY=VALUE",
-                        help="another protocol override, e.g. apparatus.learner_input=\"true\" (repeatable)")
+                        help="another protocol override, e.g. apparatus.learner_input=true (repeatable)")
     parser.add_argument("--variants", default=",".join(VARIANTS), help=f"comma-separated, from {', '.join(VARIANTS)}")
     args = parser.parse_args()
 

@@ -9,7 +9,7 @@ from __future__ import annotations
 
 from typing import ClassVar, Literal
 
-from pydantic import Field
+from pydantic import Field, field_validator
 
 from apparatus.ergonomics.cap import CapConfig
 from apparatus.gola.board_frame import BoardWorkspace
@@ -52,7 +52,8 @@ class GolaSimSpec(ApparatusSpec):
     frames_per_cycle: int = Field(27, ge=1, le=2000, description="camera frames per task cycle [frames]")
     frame_rate_hz: float = Field(30.0, gt=0.0, le=240.0, description="camera frame rate [Hz]")
     learner_input: Literal["estimated", "true"] = Field(
-        "estimated", description="CAP the learner sees: from the lifted skeleton (as in the paper) or ground truth (an ablation)")
+        "estimated", description="CAP the learner sees: from the lifted skeleton (as in the paper) or ground truth (an ablation); "
+        "an unquoted YAML true means 'true', false 'estimated'")
     pictures: Literal["first_participant", "all", "none"] = Field("first_participant", description="whose GOLA iterations are rendered")
     picture_size_px: tuple[int, int] = Field((320, 240), description="rendered picture width, height [px]")
     camera_view_px: tuple[int, int] | None = Field(
@@ -65,6 +66,14 @@ class GolaSimSpec(ApparatusSpec):
     measures: ClassVar[tuple[MeasureInfo, ...]] = GOLA_SIM_MEASURES
     shipped_files: ClassVar[dict[str, str]] = {"lifter_model": "apparatus/perception/models/lifter_27f.pt"}
     """Every measure the station returns (:mod:`apparatus.gola.measures`)."""
+
+    @field_validator("learner_input", mode="before")
+    @classmethod
+    def _yes_no(cls, value: object) -> object:
+        # YAML 1.2 reads an unquoted `learner_input: true` as a boolean; it can only mean the true CAP
+        if isinstance(value, bool):
+            return "true" if value else "estimated"
+        return value
 
     def placed_camera(self) -> CameraParams:
         """The camera the station uses: ``camera`` at ``camera_placement`` if that is given."""

@@ -83,6 +83,9 @@ def compare(
     try:
         with tempfile.TemporaryDirectory() as workdir:
             workers = comparison_workers(loaded, station, pool, Path(workdir), shipped)
+            if not workers:
+                fail(f"{protocol}: no workers to compare (--shipped {shipped} and --pool {pool}: give at least one worker)", EXIT_INVALID)
+            out_dir.mkdir(parents=True, exist_ok=True)  # an unwritable --out fails now, not after minutes of runs
             result = run_comparison(station, workers, {n: COMPARED[n] for n in names}, loaded.protocol.apparatus.workspace,
                                     progress=None if quiet else typer.echo)
     finally:

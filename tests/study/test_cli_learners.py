@@ -44,3 +44,11 @@ def test_an_override_changes_what_the_learner_sees_but_not_the_truth(tmp_path):
     pd.testing.assert_frame_equal(front[truth], side[truth])
     # from the front the grid's 18 noisy cycles pick another pose than from 60 deg (values of this seed)
     assert (front.loc[0, "height_m"], front.loc[0, "pitch_deg"]) != (side.loc[0, "height_m"], side.loc[0, "pitch_deg"])
+
+
+def test_no_workers_is_one_line_and_exit_2(tmp_path):
+    result = CliRunner().invoke(app, ["learners", "compare", GOLA, "--shipped", "0", "--pool", "0", "--out", str(tmp_path / "out")])
+    assert result.exit_code == 2, result.output
+    assert "no workers to compare (--shipped 0 and --pool 0" in result.output
+    assert "Traceback" not in result.output and "internal error" not in result.output
+    assert not (tmp_path / "out").exists()

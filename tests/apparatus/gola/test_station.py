@@ -217,3 +217,16 @@ def test_a_task_cycle_does_not_depend_on_the_callers_blas_threads(tmp_path):
         cycles.append((cycle.skeletons["estimated"].tobytes(), cycle.learner_cap))
     station.close()
     assert cycles[0] == cycles[1]
+
+
+def test_an_unquoted_yaml_true_for_learner_input_means_the_true_cap():
+    """YAML 1.2 reads ``learner_input: true`` as a boolean; it must not fail as "should be 'estimated' or 'true'"."""
+    from study.loading import load_protocol_text
+
+    root = Path(__file__).resolve().parents[3]
+    text = (root / "protocols" / "gola_hrc.yaml").read_text().replace("  kind: gola_sim\n", "  kind: gola_sim\n  learner_input: true\n", 1)
+    assert "learner_input: true" in text
+    assert load_protocol_text(text, root / "protocols" / "gola_hrc.yaml").protocol.apparatus.learner_input == "true"
+    assert GolaSimSpec(kind="gola_sim", learner_input=False).learner_input == "estimated"
+    with pytest.raises(ValueError, match="'estimated' or 'true'"):
+        GolaSimSpec(kind="gola_sim", learner_input="yes")
