@@ -9,7 +9,9 @@ Bayesian learner on them through the simulated station, with the camera where ``
 puts it, and prints the comparison table: the settings to ship are chosen from it, and only
 then is the shipped population run (docs/learners.md, "Tuning").
 
-    python benchmarks/tune_bayesian.py [--workers 20] [--seed S] [--azimuth DEG] [--set KEY=VALUE ...] [--variants NAMES]
+    python benchmarks/tune_bayesian.py [--workers 20] [--seed S] [--azimuth DEG] [--set KEY=VALUE ...] [--variants NAMES] [--out DIR]
+
+With two or more variants it also prints each against the first, paired over the workers.
 
 About 25 CPU seconds per worker and variant plus 5 s per worker for its truth lattice.
 """
@@ -32,6 +34,10 @@ VARIANTS: dict[str, dict] = {
     "initial_4": {"initial_cycles": 4},
     "initial_8": {"initial_cycles": 8},
     "measured": {"recommend": "measured"},
+    "matern_1.5": {"matern_nu": 1.5},
+    "matern_0.5": {"matern_nu": 0.5},
+    "exploit_3": {"exploit_cycles": 3},
+    "matern_1.5_exploit_3": {"matern_nu": 1.5, "exploit_cycles": 3},
 }
 """Each variant's settings that differ from :class:`BayesianParams`' defaults."""
 
@@ -43,6 +49,7 @@ def main() -> None:
     parser.add_argument("--azimuth", type=float, default=0.0, help="camera azimuth around the worker [deg] (0: in front, as the shipped protocol)")
     parser.add_argument("--set", dest="sets", action="append", default=[], metavar="KEY=VALUE",
                         help="another protocol override, e.g. apparatus.learner_input=true (repeatable)")
+    parser.add_argument("--out", type=Path, default=None, help="also write the runs (one row per worker and variant) to DIR/runs.csv")
     parser.add_argument("--variants", default=",".join(VARIANTS), help=f"comma-separated, from {', '.join(VARIANTS)}")
     args = parser.parse_args()
 
@@ -73,6 +80,27 @@ def main() -> None:
     for name in names:
         print(f"  {name}: {VARIANTS[name] or 'BayesianParams defaults'}")
     print(markdown(summary(result)))
+    if args.out is not None:
+        args.out.mkdir(parents=True, exist_ok=True)
+        result.runs.to_csv(args.out / "runs.csv", index=False)
+    for line in paired_lines(result.runs, names):
+        print(line)
+
+
+def paired_lines(runs, names: list[str], resamples: int = 2000, seed: int = 0) -> list[str]:
+    """Each variant against the first, paired over workers: mean true-CAP regret difference, 95 % bootstrap CI, wins."""
+    import numpy as np
+
+    wide = runs.pivot(index="participant_id", columns="learner", values="regret")
+    lines = []
+    for name in names[1:]:
+        diff = (wide[name] - wide[names[0]]).to_numpy(float)
+        rng = np.random.default_rng(seed)
+        means = rng.choice(diff, size=(resamples, diff.size), replace=True).mean(axis=1)
+        low, high = np.quantile(means, [0.025, 0.975])
+        lines.append(f"{name} - {names[0]}: regret {diff.mean():+.3f} [{low:+.3f}, {high:+.3f}] (paired, {diff.size} workers; "
+                     f"lower for {int(np.sum(diff < -1e-9))}, higher for {int(np.sum(diff > 1e-9))})")
+    return lines
 
 
 if __name__ == "__main__":

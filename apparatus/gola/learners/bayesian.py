@@ -9,14 +9,15 @@ each next cycle goes where the expected improvement over the model's best is lar
   of their ranges), so length scales are unit-free.
 * **First cycles**: the start pose (``p0_m``, ``o0_deg``: Table 1's, the Fixed pose) and
   ``initial_cycles - 1`` points of a scrambled Sobol sequence (SciPy), seeded.
-* **Model** (scikit-learn's ``GaussianProcessRegressor``): a constant times a Matérn-5/2
-  kernel with one length scale per axis, plus a white-noise term for the cycle-to-cycle
+* **Model** (scikit-learn's ``GaussianProcessRegressor``): a constant times a Matérn
+  kernel (``matern_nu``, default 5/2) with one length scale per axis, plus a white-noise term for the cycle-to-cycle
   noise of the perceived CAP (lifter and posture noise); targets standardised;
   hyper-parameters by maximum marginal likelihood, with ``optimizer_restarts`` seeded
   restarts.
 * **Next cycle**: the maximum of the expected improvement (Jones, Schonlau and Welch,
   1998) over the model's lowest mean at the measured poses (the noisy-incumbent form),
-  searched on a ``candidate_step_m`` × ``candidate_step_deg`` lattice of the workspace.
+  searched on a ``candidate_step_m`` × ``candidate_step_deg`` lattice of the workspace;
+  the last ``exploit_cycles`` cycles (default none) go to the lowest posterior mean instead.
 * **Learnt pose**: the lowest posterior mean on that lattice after the last cycle
   (before three cycles: the lowest CAP measured).
 * **Stop**: after ``max_cycles`` task cycles (the budget); there is no early stop.
@@ -52,6 +53,10 @@ class BayesianParams(Params):
     noise_bounds: tuple[float, float] = Field((1e-4, 1.0), description="range of the white-noise variance, in units of the standardised CAP's variance")
     optimizer_restarts: int = Field(2, ge=0, le=20, description="seeded restarts of the marginal-likelihood fit")
     length_scale_bounds: tuple[float, float] = Field((0.05, 5.0), description="range of the kernel's length scales, as fractions of the height and pitch ranges")
+    matern_nu: Literal[0.5, 1.5, 2.5] = Field(
+        2.5, description="smoothness of the Matérn kernel: 2.5 twice differentiable, 1.5 once (CAP is piecewise linear in the joint angles, "
+        "so its landscape has kinks), 0.5 continuous only")
+    exploit_cycles: int = Field(0, ge=0, le=50, description="last cycles that go to the lowest posterior mean instead of the largest expected improvement [cycles]")
     recommend: Literal["posterior_mean", "measured"] = Field(
         "posterior_mean", description="learnt pose: the lowest posterior mean on the lattice, or the measured pose with the lowest posterior mean")
 
@@ -70,7 +75,7 @@ def _model(params: BayesianParams, seed: int):
     from sklearn.gaussian_process import GaussianProcessRegressor
     from sklearn.gaussian_process.kernels import ConstantKernel, Matern, WhiteKernel
 
-    kernel = (ConstantKernel(1.0, (1e-2, 1e2)) * Matern(length_scale=(0.3, 0.3), length_scale_bounds=params.length_scale_bounds, nu=2.5)
+    kernel = (ConstantKernel(1.0, (1e-2, 1e2)) * Matern(length_scale=(0.3, 0.3), length_scale_bounds=params.length_scale_bounds, nu=params.matern_nu)
               + WhiteKernel(0.1, noise_level_bounds=params.noise_bounds))
     return GaussianProcessRegressor(kernel=kernel, normalize_y=True, n_restarts_optimizer=params.optimizer_restarts, random_state=seed)
 
@@ -131,7 +136,8 @@ class BayesianLearner:
                 mean, sd = gp.predict(candidates, return_std=True)
                 best = float(gp.predict(np.array(x)).min())
                 ei = _expected_improvement(mean, sd, best, params.xi * float(np.std(y)))
-                i = int(np.argmax(ei))
+                exploit = k >= params.max_cycles - params.exploit_cycles
+                i = int(np.argmin(mean)) if exploit else int(np.argmax(ei))
                 u, model_mean, model_sd, acquisition = candidates[i], float(mean[i]), float(sd[i]), float(ei[i])
                 u = from_unit_box(workspace, *u)
             p, o, cap = cycles(*u)

@@ -198,3 +198,23 @@ def test_the_bayesian_learner_may_leave_a_measured_pose():
     f = Recording(bowl, noise=0.2)
     result = learner_for(params).run(f, WORKSPACE, np.random.default_rng(0))
     assert (result.height_m, result.pitch_deg) in [(p, o) for p, o, _ in f.calls]
+
+
+def test_exploit_cycles_go_to_the_pose_the_model_would_leave():
+    """Each of the last ``exploit_cycles`` cycles measures the lowest posterior mean of the fit before it."""
+    params = BayesianParams(kind="bayesian", max_cycles=10, exploit_cycles=3, **FAST["bayesian"])
+    rows = learner_for(params).run(Recording(bowl, noise=0.2), WORKSPACE, np.random.default_rng(0)).rows
+    for before, row in zip(rows[6:9], rows[7:10]):
+        assert (row["height_m"], row["pitch_deg"]) == pytest.approx((before["learnt_height_m"], before["learnt_pitch_deg"]))
+    # before them the expected improvement chooses, and it chose elsewhere at least once
+    assert any((r["height_m"], r["pitch_deg"]) != pytest.approx((b["learnt_height_m"], b["learnt_pitch_deg"])) for b, r in zip(rows[4:6], rows[5:7]))
+
+
+@pytest.mark.parametrize("nu", [0.5, 1.5, 2.5])
+def test_the_kernels_smoothness_is_the_settings(nu):
+    from apparatus.gola.learners.bayesian import _model
+
+    kernel = _model(BayesianParams(kind="bayesian", matern_nu=nu), 0).kernel
+    assert kernel.k1.k2.nu == nu
+    with pytest.raises(ValidationError):
+        BayesianParams(kind="bayesian", matern_nu=2.0)
