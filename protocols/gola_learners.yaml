@@ -2,7 +2,7 @@
 # Two learners as two conditions of one study: GOLA-HRC (Table 1) and Gaussian-process
 # Bayesian optimisation with the same budget of task cycles, beside the paper's Fixed pose.
 # docs/learners.md compares the learners on the same virtual workers and says what the
-# comparison means for a real study.
+# comparison means for a real study; as it advises, the camera films the workers from the side.
 schema_version: 1
 study:
   id: gola_learners
@@ -43,9 +43,11 @@ apparatus:
   cap:
     weights: {neck: 1, trunk: 1, upper_arm: 1, lower_arm: 1, knee: 1}
     power: 1
-  camera:
-    position_m: [3.0, 0.0, 1.3]
-    target_m: [-0.4, 0.0, 1.0]
+  camera_placement:                 # at the worker's right, the working arm's side: from the front the learners
+    distance_m: 2.9                 # lose most of the CAP's differences (docs/learners.md, "Where the camera stands")
+    azimuth_deg: -90.0
+    elevation_deg: 5.9              # about chest height, 1.3 m
+    target_m: [0.1, 0.0, 1.0]
 analyses:
   - kind: within_conditions
     title: CAP by board pose
