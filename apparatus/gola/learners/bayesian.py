@@ -56,6 +56,9 @@ class BayesianParams(Params):
     matern_nu: Literal[0.5, 1.5, 2.5] = Field(
         2.5, description="smoothness of the Matérn kernel: 2.5 twice differentiable, 1.5 once (CAP is piecewise linear in the joint angles, "
         "so its landscape has kinks), 0.5 continuous only")
+    output_transform: Literal["none", "yeo_johnson"] = Field(
+        "none", description="transform of the measured CAPs before the model: none, or a fitted Yeo-Johnson power transform "
+        "(output warping, as HEBO does: a few steep high values weigh less; the log's model_mean and model_sd are then in its units)")
     exploit_cycles: int = Field(0, ge=0, le=50, description="last cycles that go to the lowest posterior mean instead of the largest expected improvement [cycles]")
     recommend: Literal["posterior_mean", "measured"] = Field(
         "posterior_mean", description="learnt pose: the lowest posterior mean on the lattice, or the measured pose with the lowest posterior mean")
@@ -87,6 +90,15 @@ def _expected_improvement(mean: np.ndarray, sd: np.ndarray, best: float, xi: flo
     gain = best - xi - mean
     z = np.divide(gain, sd, out=np.zeros_like(gain), where=sd > 0)
     return np.where(sd > 0, gain * norm.cdf(z) + sd * norm.pdf(z), np.maximum(gain, 0.0))
+
+
+def _transformed(y: np.ndarray, kind: str) -> np.ndarray:
+    """The model's targets: the CAPs, or their Yeo-Johnson transform (monotone: the order of poses is kept)."""
+    if kind == "none":
+        return y
+    from sklearn.preprocessing import PowerTransformer
+
+    return PowerTransformer(method="yeo-johnson", standardize=True).fit_transform(y.reshape(-1, 1)).ravel()
 
 
 class BayesianLearner:
@@ -135,7 +147,7 @@ class BayesianLearner:
             else:
                 mean, sd = gp.predict(candidates, return_std=True)
                 best = float(gp.predict(np.array(x)).min())
-                ei = _expected_improvement(mean, sd, best, params.xi * float(np.std(y)))
+                ei = _expected_improvement(mean, sd, best, params.xi * float(np.std(targets)))
                 exploit = k >= params.max_cycles - params.exploit_cycles
                 i = int(np.argmin(mean)) if exploit else int(np.argmax(ei))
                 u, model_mean, model_sd, acquisition = candidates[i], float(mean[i]), float(sd[i]), float(ei[i])
@@ -146,7 +158,8 @@ class BayesianLearner:
             y.append(cap)
             if len(y) >= 3:
                 # one fit per cycle: it gives the pose to leave now and the next cycle's acquisition
-                gp = self._fit(np.array(x), np.array(y), int(seeds[1]) + k)
+                targets = _transformed(np.array(y), params.output_transform)
+                gp = self._fit(np.array(x), targets, int(seeds[1]) + k)
                 if params.recommend == "posterior_mean":
                     learnt = from_unit_box(workspace, *candidates[int(np.argmin(gp.predict(candidates)))])
                 else:

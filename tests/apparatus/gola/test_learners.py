@@ -218,3 +218,16 @@ def test_the_kernels_smoothness_is_the_settings(nu):
     assert kernel.k1.k2.nu == nu
     with pytest.raises(ValidationError):
         BayesianParams(kind="bayesian", matern_nu=2.0)
+
+
+def test_the_yeo_johnson_targets_keep_the_order_of_the_caps_and_the_learner_still_finds_the_bowl():
+    from apparatus.gola.learners.bayesian import _transformed
+
+    y = np.array([7.9, 6.6, 9.4, 6.9, 12.0, 7.1])
+    t = _transformed(y, "yeo_johnson")
+    assert list(np.argsort(t)) == list(np.argsort(y)) and abs(t.mean()) < 1e-9 and t.std() == pytest.approx(1.0)
+    assert _transformed(y, "none") is y
+    params, budget, tolerance = BUDGETS["bayesian"]
+    params = params.model_copy(update={"output_transform": "yeo_johnson"})
+    result = learner_for(params).run(Recording(bowl), WORKSPACE, np.random.default_rng(1))
+    assert bowl(result.height_m, result.pitch_deg) - 4.0 < tolerance
