@@ -27,6 +27,7 @@ from typing import Any, TypeVar
 
 import typer
 from rich.console import Console
+from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn, TimeRemainingColumn
 from typer.core import TyperCommand
 
 from apparatus.errors import ApparatusError
@@ -62,6 +63,12 @@ app = typer.Typer(add_completion=False, no_args_is_help=True, context_settings=C
 @app.callback()
 def _root(version: bool = typer.Option(False, "--version", "-V", callback=_version, is_eager=True, help="print the version and exit")) -> None:
     """Run human-robot-collaboration ergonomics studies from protocol files."""
+
+
+def progress_bar(quiet: bool) -> Progress:
+    """A rich progress bar on stderr: description, bar, done of total, elapsed, ETA; off when quiet or not a terminal."""
+    return Progress(TextColumn("[bold]{task.description}"), BarColumn(), MofNCompleteColumn(), TimeElapsedColumn(),
+                    TextColumn("eta"), TimeRemainingColumn(), console=err, disable=quiet or not err.is_terminal)
 
 
 def fail(message: str, code: int = EXIT_FAILED) -> None:

@@ -6,7 +6,7 @@ from pathlib import Path
 
 import typer
 
-from study.cli.app import EXIT_INVALID, command, err, fail
+from study.cli.app import EXIT_INVALID, command, fail, progress_bar
 
 SIZES = typer.Option("6,10,20,30", "--sizes", metavar="N,N,...", help="study sizes (participants) whose power is estimated")
 REPLICATES = typer.Option(1000, "--replicates", min=1, metavar="R", help="resampled studies per size")
@@ -22,17 +22,7 @@ class _Bar:
     """A rich progress bar per phase (participants simulated, studies resampled), with an ETA."""
 
     def __init__(self, quiet: bool):
-        from rich.progress import (
-            BarColumn,
-            MofNCompleteColumn,
-            Progress,
-            TextColumn,
-            TimeElapsedColumn,
-            TimeRemainingColumn,
-        )
-
-        self.progress = Progress(TextColumn("[bold]{task.description}"), BarColumn(), MofNCompleteColumn(), TimeElapsedColumn(),
-                                 TextColumn("eta"), TimeRemainingColumn(), console=err, disable=quiet or not err.is_terminal)
+        self.progress = progress_bar(quiet)
         self.tasks: dict[str, int] = {}
 
     def start(self, phase: str, total: int, done: int) -> None:

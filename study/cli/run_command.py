@@ -7,18 +7,10 @@ from contextlib import nullcontext
 from pathlib import Path
 
 import typer
-from rich.progress import (
-    BarColumn,
-    MofNCompleteColumn,
-    Progress,
-    TextColumn,
-    TimeElapsedColumn,
-    TimeRemainingColumn,
-)
 
 from apparatus import registry
 from apparatus.errors import ApparatusError
-from study.cli.app import EXIT_NOT_BUILT, command, err, fail
+from study.cli.app import EXIT_NOT_BUILT, command, fail, progress_bar
 
 
 def recorder_factory(writer=None):
@@ -68,8 +60,7 @@ def run(
         fail(f"{protocol}: apparatus {loaded.protocol.apparatus.kind}: could not be built: {type(exc).__name__}: {exc}; nothing was run", EXIT_NOT_BUILT)
     p = loaded.protocol
     n_trials = p.participants.count * len(p.conditions) * p.design.repetitions * p.design.blocks
-    progress = Progress(TextColumn("[bold]{task.description}"), BarColumn(), MofNCompleteColumn(), TimeElapsedColumn(),
-                        TextColumn("eta"), TimeRemainingColumn(), console=err, disable=quiet or not err.is_terminal, transient=False)
+    progress = progress_bar(quiet)
     operator = ConsoleOperator(out_dir) if wait and isinstance(p.participants, Enrolment) else None
     labels = p.condition_labels()
     try:

@@ -140,6 +140,7 @@ class BayesianLearner:
         trace: list[TracePoint] = []
         learnt = start
         gp = None
+        targets = np.empty(0)  # the model's targets, set with each fit
         for k in range(params.max_cycles):
             model_mean = model_sd = acquisition = float("nan")
             if k < n_init or gp is None:
