@@ -37,7 +37,6 @@ VARIANTS: dict[str, dict] = {
     "matern_1.5": {"matern_nu": 1.5},
     "matern_0.5": {"matern_nu": 0.5},
     "exploit_3": {"exploit_cycles": 3},
-    "matern_1.5_exploit_3": {"matern_nu": 1.5, "exploit_cycles": 3},
     "yeo_johnson": {"output_transform": "yeo_johnson"},
     "length_0.02": {"length_scale_bounds": (0.02, 5.0)},
 }
