@@ -39,6 +39,7 @@ VARIANTS: dict[str, dict] = {
     "exploit_3": {"exploit_cycles": 3},
     "yeo_johnson": {"output_transform": "yeo_johnson"},
     "length_0.02": {"length_scale_bounds": (0.02, 5.0)},
+    "quadratic": {"trend": "quadratic"},
 }
 """Each variant's settings that differ from :class:`BayesianParams`' defaults."""
 

@@ -150,6 +150,9 @@ def test_kill_9_then_resume_equals_an_uninterrupted_run(tmp_path, loopback_sched
     cmd = [sys.executable, "-m", "study.cli", "power", str(proto), "--out", str(out), "--pool", "12", "--sizes", "4,6",
            "--replicates", "100", "--workers", "2", "--quiet"]
     env = environment(plugin_site(tmp_path, "scripted_kind", {"scripted": "tests.support.scripted:KIND"}))
+    # a killed worker cannot remove its participant's temporary folder: keep those in the test's own folder
+    (tmp_path / "tmp").mkdir()
+    env["TMPDIR"] = str(tmp_path / "tmp")
     proc = subprocess.Popen(cmd, env=env, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, start_new_session=True)
     deadline = time.monotonic() + 120
     while _stored(out / "simulations.sqlite") < 3 and time.monotonic() < deadline and proc.poll() is None:

@@ -14,6 +14,10 @@ each next cycle goes where the expected improvement over the model's best is lar
   noise of the perceived CAP (lifter and posture noise); targets standardised;
   hyper-parameters by maximum marginal likelihood, with ``optimizer_restarts`` seeded
   restarts.
+  With ``trend: quadratic`` the kernel also has a polynomial term, a quadratic trend in
+  height and pitch fitted with the rest (Rasmussen and Williams, *Gaussian Processes for
+  Machine Learning*, 2006, sec. 2.7), so the model's mean keeps the landscape's bowl shape
+  where the cycles are few, such as at the workspace's edges.
 * **Next cycle**: the maximum of the expected improvement (Jones, Schonlau and Welch,
   1998) over the model's lowest mean at the measured poses (the noisy-incumbent form),
   searched on a ``candidate_step_m`` × ``candidate_step_deg`` lattice of the workspace;
@@ -60,6 +64,10 @@ class BayesianParams(Params):
         "none", description="transform of the measured CAPs before the model: none, or a fitted Yeo-Johnson power transform "
         "(output warping, as HEBO does: a few steep high values weigh less; the log's model_mean and model_sd are then in its units)")
     exploit_cycles: int = Field(0, ge=0, le=50, description="last cycles that go to the lowest posterior mean instead of the largest expected improvement [cycles]")
+    trend: Literal["none", "quadratic"] = Field(
+        "none", description="the model's trend: none (a constant mean, as Snoek et al. 2012), or a quadratic in height and pitch whose "
+        "coefficients the model fits with the rest (a polynomial kernel term: Rasmussen and Williams 2006, sec. 2.7), which carries "
+        "the bowl of a worker's CAP landscape out to the workspace's edges, where most optima lie")
     recommend: Literal["posterior_mean", "measured"] = Field(
         "posterior_mean", description="learnt pose: the lowest posterior mean on the lattice, or the measured pose with the lowest posterior mean")
 
@@ -74,13 +82,27 @@ def _lattice(workspace: BoardWorkspace, params: BayesianParams) -> np.ndarray:
     return np.column_stack([u, v])
 
 
+def _centred(x: np.ndarray) -> np.ndarray:
+    """Unit-box coordinates moved to the box's centre: the quadratic trend's prior is then the same at every edge."""
+    return x - 0.5
+
+
 def _model(params: BayesianParams, seed: int):
+    """The Gaussian process; with a trend, a pipeline that centres the inputs first (both take ``predict(x, return_std=...)``)."""
     from sklearn.gaussian_process import GaussianProcessRegressor
-    from sklearn.gaussian_process.kernels import ConstantKernel, Matern, WhiteKernel
+    from sklearn.gaussian_process.kernels import ConstantKernel, DotProduct, Exponentiation, Matern, WhiteKernel
+    from sklearn.pipeline import make_pipeline
+    from sklearn.preprocessing import FunctionTransformer
 
     kernel = (ConstantKernel(1.0, (1e-2, 1e2)) * Matern(length_scale=(0.3, 0.3), length_scale_bounds=params.length_scale_bounds, nu=params.matern_nu)
               + WhiteKernel(0.1, noise_level_bounds=params.noise_bounds))
-    return GaussianProcessRegressor(kernel=kernel, normalize_y=True, n_restarts_optimizer=params.optimizer_restarts, random_state=seed)
+    if params.trend == "quadratic":
+        # (x.x' + 1)^2 spans 1, u, v, u^2, v^2 and uv: a Bayesian quadratic regression whose prior scale is fitted with the rest
+        kernel = kernel + ConstantKernel(0.1, (1e-3, 1e2)) * Exponentiation(DotProduct(sigma_0=1.0, sigma_0_bounds="fixed"), 2)
+    gp = GaussianProcessRegressor(kernel=kernel, normalize_y=True, n_restarts_optimizer=params.optimizer_restarts, random_state=seed)
+    if params.trend == "none":
+        return gp
+    return make_pipeline(FunctionTransformer(_centred), gp)
 
 
 def _expected_improvement(mean: np.ndarray, sd: np.ndarray, best: float, xi: float) -> np.ndarray:

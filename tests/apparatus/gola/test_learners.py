@@ -231,3 +231,34 @@ def test_the_yeo_johnson_targets_keep_the_order_of_the_caps_and_the_learner_stil
     params = params.model_copy(update={"output_transform": "yeo_johnson"})
     result = learner_for(params).run(Recording(bowl), WORKSPACE, np.random.default_rng(1))
     assert bowl(result.height_m, result.pitch_deg) - 4.0 < tolerance
+
+
+def edge_bowl(u: np.ndarray) -> np.ndarray:
+    """A quadratic bowl in unit-box coordinates whose centre (0.5, 1.2) lies beyond the pitch limit (v = 1)."""
+    return 6.0 + 4.0 * (u[:, 0] - 0.5) ** 2 + 3.0 * (u[:, 1] - 1.2) ** 2
+
+
+@pytest.mark.filterwarnings("ignore::sklearn.exceptions.ConvergenceWarning")  # noise-free targets put the noise level on its bound
+def test_the_quadratic_trend_carries_the_bowl_to_the_edge_where_a_constant_mean_falls_back():
+    """Fitted on cycles in the box's middle, the trend's model predicts the CAP at the pitch limit; the plain one does not."""
+    from apparatus.gola.learners.bayesian import _model
+
+    grid = np.linspace(0.2, 0.6, 4)
+    x = np.array([(a, b) for a in grid for b in grid])
+    edge = np.column_stack([np.linspace(0.0, 1.0, 11), np.ones(11)])
+    errors = {}
+    for trend in ("none", "quadratic"):
+        model = _model(BayesianParams(kind="bayesian", trend=trend), 0)
+        model.fit(x, edge_bowl(x))
+        mean, sd = model.predict(edge, return_std=True)
+        assert mean.shape == sd.shape == (11,)
+        errors[trend] = float(np.max(np.abs(mean - edge_bowl(edge))))
+    assert errors["quadratic"] < 0.05 < 0.3 < errors["none"], errors
+
+
+def test_with_the_quadratic_trend_the_learner_still_finds_the_bowl():
+    params, budget, tolerance = BUDGETS["bayesian"]
+    f = Recording(bowl)
+    result = learner_for(params.model_copy(update={"trend": "quadratic"})).run(f, WORKSPACE, np.random.default_rng(1))
+    assert result.cycles == len(f.calls) == budget
+    assert bowl(result.height_m, result.pitch_deg) - 4.0 < tolerance

@@ -10,8 +10,10 @@ model" a TorchScript module that finds each disc's colour, and the lifter a smal
 
 from __future__ import annotations
 
+import atexit
 import functools
 import itertools
+import shutil
 import sys
 import tempfile
 import warnings
@@ -116,7 +118,9 @@ def hand_guiding_operator(transport: FakeTransport):
 
 @functools.cache
 def _lab_directory() -> tuple[Path, Path, Path]:
+    # the contract suite builds this station outside any fixture, so no tmp_path: removed when pytest exits
     directory = Path(tempfile.mkdtemp(prefix="gola_real_"))
+    atexit.register(shutil.rmtree, directory, ignore_errors=True)
     video, model, lifter, _ = write_lab_files(directory)
     return video, model, lifter
 
