@@ -13,7 +13,7 @@ With ``--set apparatus.camera_placement.azimuth_deg=90`` the camera films the wo
 their side instead of from the front (docs/learners.md, "Where the camera stands").
 
 Takes about 15 CPU minutes (each worker: a 252-pose truth lattice and about 150 task
-cycles of the simulated station for the six learners), much longer on a loaded machine.
+cycles of the simulated station for the seven learners), much longer on a loaded machine.
 """
 
 from __future__ import annotations

@@ -40,6 +40,7 @@ VARIANTS: dict[str, dict] = {
     "yeo_johnson": {"output_transform": "yeo_johnson"},
     "length_0.02": {"length_scale_bounds": (0.02, 5.0)},
     "quadratic": {"trend": "quadratic"},
+    "knowledge_gradient": {"acquisition": "knowledge_gradient"},
 }
 """Each variant's settings that differ from :class:`BayesianParams`' defaults."""
 

@@ -56,7 +56,7 @@ def compare(
     out_dir: Path = typer.Option(..., "--out", metavar="DIR", help="where runs.csv, curves.csv, summary.csv, summary.md and the figure go"),
     pool: int = typer.Option(30, "--pool", metavar="N", min=0, max=10_000, help="virtual workers in the generated pool, beside the protocol's"),
     shipped: int | None = typer.Option(None, "--shipped", metavar="N", min=0, help="use only the protocol's first N participants"),
-    learners: str = typer.Option("gola,gola_degree,gola_normalised,bayesian,cmaes,grid", "--learners", metavar="NAMES",
+    learners: str = typer.Option("gola,gola_degree,gola_normalised,bayesian,bayesian_kg,cmaes,grid", "--learners", metavar="NAMES",
                                  help="comma-separated learners to compare"),
     set_: list[str] = typer.Option([], "--set", metavar="KEY=VALUE",
                                    help="replace a protocol value first (repeatable), e.g. apparatus.camera_placement.azimuth_deg=60"),

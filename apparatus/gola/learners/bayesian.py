@@ -3,7 +3,8 @@
 The alternative the GOLA-HRC paper cites and did not try (Snoek, Larochelle and Adams,
 *Practical Bayesian Optimization of Machine Learning Algorithms*, NeurIPS 2012): a
 Gaussian process models the worker's CAP over (height, pitch) from noisy task cycles, and
-each next cycle goes where the expected improvement over the model's best is largest.
+each next cycle goes where the expected improvement over the model's best is largest
+(or the knowledge gradient, below).
 
 * **Space**: the workspace box scaled to the unit square (height and pitch as fractions
   of their ranges), so length scales are unit-free.
@@ -21,6 +22,11 @@ each next cycle goes where the expected improvement over the model's best is lar
 * **Next cycle**: the maximum of the expected improvement (Jones, Schonlau and Welch,
   1998) over the model's lowest mean at the measured poses (the noisy-incumbent form),
   searched on a ``candidate_step_m`` × ``candidate_step_deg`` lattice of the workspace;
+  or, with ``acquisition: knowledge_gradient``, the maximum of the knowledge gradient
+  (Frazier, Powell and Dayanik, *The knowledge-gradient policy for correlated normal
+  beliefs*, INFORMS J. Computing 21, 2009) on a ``kg_step_m`` × ``kg_step_deg`` lattice:
+  how far one more cycle at a pose is expected to lower the model's lowest mean on that
+  lattice, averaged over ``kg_samples`` equally spaced quantiles of the cycle's outcome;
   the last ``exploit_cycles`` cycles (default none) go to the lowest posterior mean instead.
 * **Learnt pose**: the lowest posterior mean on that lattice after the last cycle
   (before three cycles: the lowest CAP measured).
@@ -46,7 +52,7 @@ from apparatus.interface import Params
 class BayesianParams(Params):
     """Settings of the Bayesian-optimisation learner (module docstring)."""
 
-    kind: Literal["bayesian"] = Field(description="the learner: Gaussian-process Bayesian optimisation with expected improvement")
+    kind: Literal["bayesian"] = Field(description="the learner: Gaussian-process Bayesian optimisation (expected improvement or knowledge gradient)")
     max_cycles: int = Field(18, ge=2, le=200, description="budget: task cycles before the learner stops [cycles]")
     initial_cycles: int = Field(5, ge=3, le=50, description="cycles before the model chooses: the start pose, then scrambled Sobol points [cycles]")
     p0_m: float = Field(1.055, ge=0.0, le=2.5, description="start pose height, the first cycle [m] (the GOLA-HRC paper's P_0)")
@@ -63,7 +69,15 @@ class BayesianParams(Params):
     output_transform: Literal["none", "yeo_johnson"] = Field(
         "none", description="transform of the measured CAPs before the model: none, or a fitted Yeo-Johnson power transform "
         "(output warping, as HEBO does: a few steep high values weigh less; the log's model_mean and model_sd are then in its units)")
-    exploit_cycles: int = Field(0, ge=0, le=50, description="last cycles that go to the lowest posterior mean instead of the largest expected improvement [cycles]")
+    acquisition: Literal["expected_improvement", "knowledge_gradient"] = Field(
+        "expected_improvement", description="how the next cycle is chosen: the largest expected improvement over the best measured pose, or "
+        "the largest knowledge gradient, the expected fall of the model's lowest mean that one more cycle there would bring "
+        "(it values what the cycle teaches about the pose to leave, which is what the learner is judged by)")
+    kg_step_m: float = Field(0.05, gt=0.0, le=0.5, description="height spacing of the coarser lattice the knowledge gradient is computed on [m]")
+    kg_step_deg: float = Field(5.0, gt=0.0, le=45.0, description="pitch spacing of that lattice [deg]")
+    kg_samples: int = Field(32, ge=4, le=1024, description="outcomes of the one more cycle the knowledge gradient averages over: "
+                            "equally spaced quantiles of the normal, so no random numbers")
+    exploit_cycles: int = Field(0, ge=0, le=50, description="last cycles that go to the lowest posterior mean instead of the acquisition's choice [cycles]")
     trend: Literal["none", "quadratic"] = Field(
         "none", description="the model's trend: none (a constant mean, as Snoek et al. 2012), or a quadratic in height and pitch whose "
         "coefficients the model fits with the rest (a polynomial kernel term: Rasmussen and Williams 2006, sec. 2.7), which carries "
@@ -72,10 +86,10 @@ class BayesianParams(Params):
         "posterior_mean", description="learnt pose: the lowest posterior mean on the lattice, or the measured pose with the lowest posterior mean")
 
 
-def _lattice(workspace: BoardWorkspace, params: BayesianParams) -> np.ndarray:
-    """(N, 2) candidate poses in unit-box coordinates."""
-    heights = np.arange(workspace.height_min_m, workspace.height_max_m + 1e-9, params.candidate_step_m)
-    pitches = np.arange(workspace.pitch_min_deg, workspace.pitch_max_deg + 1e-9, params.candidate_step_deg)
+def _lattice(workspace: BoardWorkspace, step_m: float, step_deg: float) -> np.ndarray:
+    """(N, 2) candidate poses every ``step_m`` [m] and ``step_deg`` [deg], in unit-box coordinates."""
+    heights = np.arange(workspace.height_min_m, workspace.height_max_m + 1e-9, step_m)
+    pitches = np.arange(workspace.pitch_min_deg, workspace.pitch_max_deg + 1e-9, step_deg)
     hh, pp = np.meshgrid(heights, pitches, indexing="ij")
     u = (hh.ravel() - workspace.height_min_m) / (workspace.height_max_m - workspace.height_min_m)
     v = (pp.ravel() - workspace.pitch_min_deg) / (workspace.pitch_max_deg - workspace.pitch_min_deg)
@@ -114,6 +128,42 @@ def _expected_improvement(mean: np.ndarray, sd: np.ndarray, best: float, xi: flo
     return np.where(sd > 0, gain * norm.cdf(z) + sd * norm.pdf(z), np.maximum(gain, 0.0))
 
 
+def _noise_variance(model) -> float:
+    """The fitted white-noise variance of a model from :func:`_model`, in the targets' units."""
+    from sklearn.gaussian_process.kernels import WhiteKernel
+
+    gp = model[-1] if hasattr(model, "steps") else model
+    level = sum(k.noise_level for k in gp.kernel_.get_params().values() if isinstance(k, WhiteKernel))
+    # normalize_y: the kernel is fitted to the targets divided by their SD, which scikit-learn keeps only as _y_train_std
+    return float(level) * float(gp._y_train_std) ** 2
+
+
+def _knowledge_gradient(mean: np.ndarray, cov: np.ndarray, noise: float, samples: int) -> np.ndarray:
+    """Knowledge gradient (N,) of one cycle at each of N points, the lowest mean taken over the same points.
+
+    After a cycle at ``c`` with outcome ``y`` the posterior mean becomes
+    ``mean + latent[:, c] (y - mean[c]) / var_y[c]``, where ``latent`` is the covariance of
+    the noise-free CAP and ``var_y = diag(cov)`` the outcome's variance, so that
+    ``(y - mean[c]) / sqrt(var_y[c])`` is standard normal. The knowledge gradient is the
+    expected fall of the lowest mean, here averaged over ``samples`` equally spaced
+    quantiles of that normal.
+
+    Args:
+        mean: (N,) posterior mean.
+        cov: (N, N) posterior covariance of an outcome at each point (the white noise on its diagonal).
+        noise: the white-noise variance on that diagonal, in the same units.
+        samples: quantiles averaged over.
+    """
+    from scipy.stats import norm
+
+    var_y = np.clip(np.diag(cov), 1e-12, None)
+    latent = cov - noise * np.eye(len(mean))
+    change = latent / np.sqrt(var_y)[None, :]  # column c: change of the mean per standard-normal unit of a cycle at c
+    z = norm.ppf((np.arange(samples) + 0.5) / samples)
+    lowest = mean.min()
+    return np.array([lowest - np.min(mean[:, None] + change[:, c, None] * z[None, :], axis=0).mean() for c in range(len(mean))])
+
+
 def _transformed(y: np.ndarray, kind: str) -> np.ndarray:
     """The model's targets: the CAPs, or their Yeo-Johnson transform (monotone: the order of poses is kept)."""
     if kind == "none":
@@ -145,7 +195,8 @@ class BayesianLearner:
         params = self.params
         seeds = rng.integers(1, 2**31 - 1, size=2)
         cycles = CheckedCycles(evaluate, workspace)
-        candidates = _lattice(workspace, params)
+        candidates = _lattice(workspace, params.candidate_step_m, params.candidate_step_deg)
+        coarse = _lattice(workspace, params.kg_step_m, params.kg_step_deg) if params.acquisition == "knowledge_gradient" else None
         n_init = min(params.initial_cycles, params.max_cycles)
         with warnings.catch_warnings():
             # SciPy warns when n is not a power of 2: the balance it means is for integration;
@@ -168,12 +219,18 @@ class BayesianLearner:
             if k < n_init or gp is None:
                 u = planned[k]
             else:
-                mean, sd = gp.predict(candidates, return_std=True)
-                best = float(gp.predict(np.array(x)).min())
-                ei = _expected_improvement(mean, sd, best, params.xi * float(np.std(targets)))
                 exploit = k >= params.max_cycles - params.exploit_cycles
-                i = int(np.argmin(mean)) if exploit else int(np.argmax(ei))
-                u, model_mean, model_sd, acquisition = candidates[i], float(mean[i]), float(sd[i]), float(ei[i])
+                if params.acquisition == "knowledge_gradient" and not exploit:
+                    points = coarse
+                    mean, cov = gp.predict(coarse, return_cov=True)
+                    score, sd = _knowledge_gradient(mean, cov, _noise_variance(gp), params.kg_samples), np.sqrt(np.diag(cov))
+                else:
+                    points = candidates
+                    mean, sd = gp.predict(candidates, return_std=True)
+                    best = float(gp.predict(np.array(x)).min())
+                    score = _expected_improvement(mean, sd, best, params.xi * float(np.std(targets)))
+                i = int(np.argmin(mean)) if exploit else int(np.argmax(score))
+                u, model_mean, model_sd, acquisition = points[i], float(mean[i]), float(sd[i]), float(score[i])
                 u = from_unit_box(workspace, *u)
             p, o, cap = cycles(*u)
             x.append(to_unit_box(workspace, p, o))
@@ -191,7 +248,7 @@ class BayesianLearner:
                 learnt = measured[int(np.argmin(y))]
             trace.append(TracePoint(cycles.count, *learnt))
             rows.append({"height_m": p, "pitch_deg": o, "cap": cap, "model_mean": model_mean, "model_sd": model_sd,
-                         "expected_improvement": acquisition, "learnt_height_m": learnt[0], "learnt_pitch_deg": learnt[1]})
+                         params.acquisition: acquisition, "learnt_height_m": learnt[0], "learnt_pitch_deg": learnt[1]})
         return LearnerResult(kind=self.kind, height_m=learnt[0], pitch_deg=learnt[1], cycles=cycles.count, converged=False,
                              rows=tuple(rows), row_cycles=tuple(range(cycles.count)), trace=tuple(trace))
 

@@ -47,14 +47,16 @@ COMPARED: dict[str, LearnerParams] = {
     "gola_degree": GolaParams(pitch_unit="degree"),
     "gola_normalised": GolaParams(step_scale="normalised"),
     "bayesian": BayesianParams(kind="bayesian"),
+    "bayesian_kg": BayesianParams(kind="bayesian", acquisition="knowledge_gradient"),
     "cmaes": CmaesParams(kind="cmaes"),
     "grid": GridParams(kind="grid"),
 }
 """The compared learners by name: GOLA-HRC with Table 1 (as the shipped study), per degree,
-with normalised steps; and the three others with their defaults (18 task cycles)."""
+with normalised steps; the Bayesian learner with its defaults (expected improvement) and with the
+knowledge gradient; CMA-ES and the grid with their defaults (18 task cycles each)."""
 
 LABELS = {"gola": "GOLA-HRC (Table 1)", "gola_degree": "GOLA-HRC, pitch per degree", "gola_normalised": "GOLA-HRC, normalised steps",
-          "bayesian": "Bayesian (GP, EI)", "cmaes": "CMA-ES", "grid": "Grid 6 × 3"}
+          "bayesian": "Bayesian (GP, EI)", "bayesian_kg": "Bayesian (GP, KG)", "cmaes": "CMA-ES", "grid": "Grid 6 × 3"}
 """How the table and the figure name each compared learner."""
 
 FIXED_POSE = (1.055, 0.0)

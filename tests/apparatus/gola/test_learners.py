@@ -256,9 +256,36 @@ def test_the_quadratic_trend_carries_the_bowl_to_the_edge_where_a_constant_mean_
     assert errors["quadratic"] < 0.05 < 0.3 < errors["none"], errors
 
 
-def test_with_the_quadratic_trend_the_learner_still_finds_the_bowl():
+@pytest.mark.parametrize("update", [{"trend": "quadratic"}, {"acquisition": "knowledge_gradient"}], ids=lambda u: next(iter(u.values())))
+def test_with_a_trend_or_the_knowledge_gradient_the_learner_still_finds_the_bowl(update):
     params, budget, tolerance = BUDGETS["bayesian"]
     f = Recording(bowl)
-    result = learner_for(params.model_copy(update={"trend": "quadratic"})).run(f, WORKSPACE, np.random.default_rng(1))
+    result = learner_for(params.model_copy(update=update)).run(f, WORKSPACE, np.random.default_rng(1))
     assert result.cycles == len(f.calls) == budget
     assert bowl(result.height_m, result.pitch_deg) - 4.0 < tolerance
+
+
+def test_the_knowledge_gradient_of_independent_beliefs_is_the_closed_form():
+    """Frazier, Powell and Dayanik (SIAM J. Control Optim. 47, 2008), independent normal beliefs, minimising:
+    KG(x) = s f(-|mean_x - min_{x' != x} mean_x'| / s), f(z) = z Phi(z) + phi(z), s = var_x / sqrt(var_x + noise)."""
+    from scipy.stats import norm
+
+    from apparatus.gola.learners.bayesian import _knowledge_gradient
+
+    mean = np.array([6.8, 7.0, 7.4, 6.9])
+    latent = np.array([0.04, 0.25, 0.09, 0.01])
+    noise = 0.02
+    kg = _knowledge_gradient(mean, np.diag(latent + noise), noise, samples=1024)
+    for x in range(4):
+        s = latent[x] / math.sqrt(latent[x] + noise)
+        z = -abs(mean[x] - np.delete(mean, x).min()) / s
+        assert kg[x] == pytest.approx(s * (z * norm.cdf(z) + norm.pdf(z)), abs=2e-4)
+    assert int(np.argmax(kg)) == 1  # the most uncertain, though not the lowest mean
+
+
+def test_the_log_names_the_knowledge_gradient_of_each_chosen_pose():
+    params = BayesianParams(kind="bayesian", max_cycles=8, acquisition="knowledge_gradient", kg_step_m=0.1, kg_step_deg=10.0, **FAST["bayesian"])
+    result = learner_for(params).run(Recording(bowl, noise=0.2), WORKSPACE, np.random.default_rng(0))
+    chosen = result.rows[-1]
+    assert "expected_improvement" not in chosen and chosen["knowledge_gradient"] >= 0.0
+    assert math.isnan(result.rows[0]["knowledge_gradient"])  # the first cycles are the start pose and Sobol points

@@ -304,8 +304,10 @@ def test_a_real_trial_records_its_camera_frames_as_compressed_images(tmp_path):
 
 @pytest.mark.parametrize("learner", [{"kind": "bayesian", "max_cycles": 4, "initial_cycles": 3, "optimizer_restarts": 0, "candidate_step_m": 0.1,
                                       "candidate_step_deg": 10.0},
+                                     {"kind": "bayesian", "acquisition": "knowledge_gradient", "max_cycles": 4, "initial_cycles": 3,
+                                      "optimizer_restarts": 0, "candidate_step_m": 0.1, "candidate_step_deg": 10.0, "kg_step_m": 0.1, "kg_step_deg": 10.0},
                                      {"kind": "cmaes", "max_cycles": 3, "population": 3}, {"kind": "grid", "heights": 2, "pitches": 1, "max_cycles": 2}],
-                         ids=lambda learner: learner["kind"])
+                         ids=lambda learner: learner.get("acquisition", learner["kind"]))
 def test_every_learner_runs_through_the_real_stations_procedure(lab, tmp_path, learner):
     station, transport = station_for(lab)
     station.enrol(SUBJECT, np.random.default_rng(1), tmp_path)
