@@ -94,13 +94,13 @@ def paired_lines(runs, names: list[str], resamples: int = 2000, seed: int = 0) -
     """Each variant against the first, paired over workers: mean true-CAP regret difference, 95 % bootstrap CI, wins."""
     import numpy as np
 
+    from apparatus.gola.learners.comparison_summary import bootstrap_ci
+
     wide = runs.pivot(index="participant_id", columns="learner", values="regret")
     lines = []
     for name in names[1:]:
         diff = (wide[name] - wide[names[0]]).to_numpy(float)
-        rng = np.random.default_rng(seed)
-        means = rng.choice(diff, size=(resamples, diff.size), replace=True).mean(axis=1)
-        low, high = np.quantile(means, [0.025, 0.975])
+        low, high = bootstrap_ci(diff, np.mean, np.random.default_rng(seed), resamples)
         lines.append(f"{name} - {names[0]}: regret {diff.mean():+.3f} [{low:+.3f}, {high:+.3f}] (paired, {diff.size} workers; "
                      f"lower for {int(np.sum(diff < -1e-9))}, higher for {int(np.sum(diff > 1e-9))})")
     return lines

@@ -23,17 +23,19 @@ import functools
 import os
 import sqlite3
 from collections.abc import Callable
-from typing import Any, TypeVar
+from typing import TYPE_CHECKING, Any, TypeVar
 
 import typer
 from rich.console import Console
-from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn, TimeRemainingColumn
 from typer.core import TyperCommand
 
 from apparatus.errors import ApparatusError
 from study import __version__
 from study.errors import ProtocolError, StudyError
 from study.lock import StudyLockedError
+
+if TYPE_CHECKING:
+    from rich.progress import Progress
 
 EXIT_FAILED = 1
 EXIT_INVALID = 2
@@ -67,6 +69,9 @@ def _root(version: bool = typer.Option(False, "--version", "-V", callback=_versi
 
 def progress_bar(quiet: bool) -> Progress:
     """A rich progress bar on stderr: description, bar, done of total, elapsed, ETA; off when quiet or not a terminal."""
+    # imported here: every command imports this module, and only run, power and sweep draw a bar
+    from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn, TimeRemainingColumn
+
     return Progress(TextColumn("[bold]{task.description}"), BarColumn(), MofNCompleteColumn(), TimeElapsedColumn(),
                     TextColumn("eta"), TimeRemainingColumn(), console=err, disable=quiet or not err.is_terminal)
 

@@ -34,7 +34,8 @@ GOAL_CYCLES = 18
 """The goal's budget [task cycles]."""
 
 
-def _bootstrap(values: np.ndarray, statistic, rng: np.random.Generator, resamples: int) -> tuple[float, float]:
+def bootstrap_ci(values: np.ndarray, statistic, rng: np.random.Generator, resamples: int) -> tuple[float, float]:
+    """95 % percentile-bootstrap interval of ``statistic`` over ``values`` (n,), resampled ``resamples`` times from ``rng``."""
     n = len(values)
     picks = rng.integers(0, n, size=(resamples, n))
     stats = np.array([statistic(values[p]) for p in picks])
@@ -67,9 +68,9 @@ def summary(comparison: Comparison, *, resamples: int = 2000, seed: int = 0) -> 
         worse = int(group["worse_than_fixed"].sum())
         rows.append({
             "population": population, "learner": learner, "label": LABELS.get(learner, learner), "n": len(group),
-            "cycles": cycles.mean(), **dict(zip(("cycles_lo", "cycles_hi"), _bootstrap(cycles, np.mean, rng, resamples))),
-            "regret": regret.mean(), **dict(zip(("regret_lo", "regret_hi"), _bootstrap(regret, np.mean, rng, resamples))),
-            "recovered": ratio(gains), **dict(zip(("recovered_lo", "recovered_hi"), _bootstrap(gains, ratio, rng, resamples))),
+            "cycles": cycles.mean(), **dict(zip(("cycles_lo", "cycles_hi"), bootstrap_ci(cycles, np.mean, rng, resamples))),
+            "regret": regret.mean(), **dict(zip(("regret_lo", "regret_hi"), bootstrap_ci(regret, np.mean, rng, resamples))),
+            "recovered": ratio(gains), **dict(zip(("recovered_lo", "recovered_hi"), bootstrap_ci(gains, ratio, rng, resamples))),
             "worse": worse / len(group), **dict(zip(("worse_lo", "worse_hi"), wilson(worse, len(group)))),
             "cap_true_fixed": group["cap_true_fixed"].mean(), "cap_true_optimum": group["cap_true_optimum"].mean(),
             "cap_true": group["cap_true"].mean(),
@@ -148,4 +149,4 @@ def write(comparison: Comparison, out_dir: Path, *, resamples: int = 2000, seed:
     return table
 
 
-__all__ = ["GOAL_CYCLES", "GOAL_RECOVERED", "figure", "goal_lines", "markdown", "summary", "wilson", "write"]
+__all__ = ["GOAL_CYCLES", "GOAL_RECOVERED", "bootstrap_ci", "figure", "goal_lines", "markdown", "summary", "wilson", "write"]
